@@ -1,0 +1,28 @@
+"""Top-level car configuration: one validated object with every part of the vehicle.
+
+A car YAML file holds the sections below.  Any section may be given inline or as the path of
+another YAML file (relative to the file that names it); the tyre may be a ``.tir`` file.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from lsd_ocp.config._base import StrictModel
+from lsd_ocp.config.differential import DiffConfig
+from lsd_ocp.config.tyre import TyreConfig
+from lsd_ocp.config.vehicle import Aero, Brakes, Chassis, Drivetrain, Limits
+
+
+class CarConfig(StrictModel):
+    """A complete car: chassis, drivetrain, brakes, aero, tyre, differential and limits."""
+
+    name: str = Field("car", description="a short name used in tables and plot legends")
+    description: str = Field("", description="free text")
+    vehicle: Chassis = Field(default_factory=Chassis)
+    drivetrain: Drivetrain = Field(default_factory=Drivetrain)
+    brakes: Brakes = Field(default_factory=Brakes)
+    aero: Aero = Field(default_factory=Aero)
+    tyre: TyreConfig
+    differential: DiffConfig
+    limits: Limits = Field(default_factory=Limits)
