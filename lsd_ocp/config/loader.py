@@ -272,7 +272,16 @@ def _data_loc(raw: Any, loc: tuple[Any, ...]) -> KeyPath:
     """Map a pydantic error location onto the raw data, dropping union-tag segments."""
     out: list[str | int] = []
     cur = raw
-    for part in loc:
+    for i, part in enumerate(loc):
+        nxt = loc[i + 1] if i + 1 < len(loc) else None
+        if (
+            isinstance(cur, Mapping)
+            and isinstance(part, str)
+            and nxt is not None
+            and any(isinstance(v, str) and v == part for v in cur.values())
+            and (nxt in cur or nxt == part)
+        ):
+            continue  # the tag of a discriminated union that is also one of its keys
         if isinstance(cur, Mapping) and part in cur:
             cur = cur[part]
             out.append(part)
@@ -295,8 +304,7 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
     if not isinstance(data, Mapping):
         f, _ = src.locate(())
         raise ConfigError(
-            f"{_display(f)}: expected a mapping of keys at the top level, "
-            f"got {type(data).__name__}"
+            f"{_display(f)}: expected a mapping of keys at the top level, got {type(data).__name__}"
         )
     try:
         return TypeAdapter(schema).validate_python(data)

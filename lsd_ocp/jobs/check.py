@@ -12,6 +12,9 @@ from lsd_ocp.config.loader import load_data, validate
 
 Row = tuple[str, str, str]
 
+#: Optional fields whose default is derived from others, and the property giving it.
+_DERIVED = {"roll_centre_height_cg": "h_rc", "wheelbase": "l"}
+
 _UNIT_SUFFIX = {
     "_deg": "deg",
     "_rpm": "rpm",
@@ -46,7 +49,11 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
     its own rows instead, which include derived SI quantities.
     """
     if hasattr(model, "describe") and callable(model.describe):
-        return [(f"{prefix}{n}", _fmt(v), u) for n, v, u in model.describe()]
+        last = prefix.rstrip(".").rsplit(".", 1)[-1] + "." if prefix else ""
+        return [
+            (f"{prefix}{n[len(last):] if last and n.startswith(last) else n}", _fmt(v), u)
+            for n, v, u in model.describe()
+        ]
     rows: list[Row] = []
     for name, field in type(model).model_fields.items():
         value = getattr(model, name)
@@ -54,7 +61,9 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
         if isinstance(value, BaseModel):
             rows.extend(describe_model(value, key + "."))
         elif value is None:
-            rows.append((key, "(derived)", _unit_of(name, field)))
+            derived = getattr(model, _DERIVED.get(name, ""), None)
+            shown = f"{_fmt(derived)} (derived)" if derived is not None else "(default)"
+            rows.append((key, shown, _unit_of(name, field)))
         else:
             rows.append((key, _fmt(value), _unit_of(name, field)))
     return rows
