@@ -154,14 +154,14 @@ def load_data(path: str | Path) -> tuple[Any, Source]:
     return merged, src
 
 
-def _friendly(err: dict[str, Any], model: Any, loc: KeyPath) -> str:
+def _friendly(err: dict[str, Any], model: Any, loc: KeyPath, data: Any) -> str:
     """One readable sentence for a pydantic error."""
     kind = err.get("type", "")
     ctx = err.get("ctx", {}) or {}
     got = err.get("input")
     got_s = repr(got) if not isinstance(got, Mapping | list) else type(got).__name__
     if kind == "extra_forbidden":
-        valid = _valid_keys(model, loc[:-1])
+        valid = _valid_keys(model, loc[:-1], data)
         hint = f"; valid keys here: {', '.join(valid)}" if valid else ""
         return f"unknown key{hint}"
     if kind == "missing":
@@ -211,37 +211,47 @@ def _friendly(err: dict[str, Any], model: Any, loc: KeyPath) -> str:
     return msg
 
 
-def _valid_keys(model: Any, loc: KeyPath) -> list[str]:
-    """Field names of the sub-model at ``loc`` (best effort, for 'unknown key' hints)."""
-    import typing
+def _valid_keys(schema: Any, loc: KeyPath, data: Any) -> list[str]:
+    """Field names of the sub-model at ``loc`` of ``data`` (for 'unknown key' hints).
 
-    current: Any = model
+    Union members are chosen by their tag (a Literal field) as it appears in the data.
+    """
+    current: Any = _pick(schema, data)
+    cur_data = data
     for part in loc:
         if isinstance(part, int):
+            cur_data = (
+                cur_data[part] if isinstance(cur_data, list) and part < len(cur_data) else None
+            )
+            current = _pick(current, cur_data)
             continue
-        if isinstance(current, type) and issubclass(current, BaseModel):
-            if part in current.model_fields:
-                current = current.model_fields[part].annotation
-                current = _unwrap(current)
-                continue
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return []
-        # discriminated union: the tag selects the member
-        members = [m for m in _members(current) if isinstance(m, type) and issubclass(m, BaseModel)]
-        chosen = None
-        for m in members:
-            for fname, f in m.model_fields.items():
-                if (
-                    typing.get_origin(f.annotation) is typing.Literal
-                    and part in typing.get_args(f.annotation)
-                    and fname
-                ):
-                    chosen = m
-        if chosen is None:
+        if part not in current.model_fields:
             return []
-        current = chosen
+        cur_data = cur_data.get(part) if isinstance(cur_data, Mapping) else None
+        current = _pick(_unwrap(current.model_fields[part].annotation), cur_data)
     if isinstance(current, type) and issubclass(current, BaseModel):
         return sorted(current.model_fields)
     return []
+
+
+def _pick(tp: Any, data: Any) -> Any:
+    """The member of a (discriminated) union that ``data`` selects; ``tp`` if not a union."""
+    import typing
+
+    members = _members(tp)
+    if len(members) == 1:
+        return members[0]
+    for m in members:
+        if not (isinstance(m, type) and issubclass(m, BaseModel)) or not isinstance(data, Mapping):
+            continue
+        for fname, f in m.model_fields.items():
+            if typing.get_origin(f.annotation) is typing.Literal and data.get(
+                fname
+            ) in typing.get_args(f.annotation):
+                return m
+    return tp
 
 
 def _members(tp: Any) -> list[Any]:
@@ -314,7 +324,7 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
             loc = _data_loc(data, tuple(err.get("loc", ())))
             f, line = src.locate(loc)
             where = f"{_display(f)}{f':{line}' if line else ''}"
-            lines.append(f"{where}: {_key_str(loc)}: {_friendly(err, schema, loc)}")
+            lines.append(f"{where}: {_key_str(loc)}: {_friendly(err, schema, loc, data)}")
         raise ConfigError(lines) from None
 
 
