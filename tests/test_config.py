@@ -37,11 +37,17 @@ def test_shipped_car_configs_load(path):
 def test_shipped_diff_configs_load(path):
     diff = load_diff(path)
     assert diff.type == path.stem.split("_")[0].replace("vc", "viscous") or diff.type in (
-        "vcp", "viscous", "plate")
+        "vcp",
+        "viscous",
+        "plate",
+    )
 
 
 def test_tables_d1_d2_values_and_radius_typo():
-    rwd, fwd = load_car(CONFIGS / "rwd_touring_car.yaml"), load_car(CONFIGS / "fwd_touring_car.yaml")
+    rwd, fwd = (
+        load_car(CONFIGS / "rwd_touring_car.yaml"),
+        load_car(CONFIGS / "fwd_touring_car.yaml"),
+    )
     # Table D.2 / D.1 values (a, b, tracks, Cd) and the 0.6 m "diameter" read as a 0.3 m radius.
     assert (rwd.vehicle.a, rwd.vehicle.b, rwd.vehicle.track_front) == (1.35, 1.40, 1.65)
     assert (fwd.vehicle.a, fwd.vehicle.b, fwd.vehicle.track_rear) == (1.022, 1.620, 1.50)
@@ -70,18 +76,38 @@ def _write_car(tmp_path: Path, edit) -> Path:
         (lambda d: d["vehicle"].__setitem__("mass", "heavy"), "vehicle.mass", "expected a number"),
         (lambda d: d["vehicle"].__setitem__("mass", 0.0), "vehicle.mass", "must be > 0"),
         (lambda d: d["vehicle"].__setitem__("mass", -5.0), "vehicle.mass", "must be > 0"),
-        (lambda d: d["differential"].__setitem__("ramp_angle_drive_deg", 95.0),
-         "differential.ramp_angle_drive_deg", "must be < 90"),
-        (lambda d: d["differential"].__setitem__("ramp_angle_coast_deg", 0.0),
-         "differential.ramp_angle_coast_deg", "must be > 0"),
-        (lambda d: d["differential"].__setitem__("friction_faces", 7),
-         "differential.friction_faces", "even"),
-        (lambda d: d["differential"].__setitem__("friction_faces", -2),
-         "differential.friction_faces", "positive"),
-        (lambda d: d.__setitem__("differential", {"type": "viscous", "base_viscosity_kSt": -1.0}),
-         "differential.base_viscosity_kSt", "must be > 0"),
-        (lambda d: d.__setitem__("differential", {"type": "warp"}), "differential",
-         "expected one of"),
+        (
+            lambda d: d["differential"].__setitem__("ramp_angle_drive_deg", 95.0),
+            "differential.ramp_angle_drive_deg",
+            "must be < 90",
+        ),
+        (
+            lambda d: d["differential"].__setitem__("ramp_angle_coast_deg", 0.0),
+            "differential.ramp_angle_coast_deg",
+            "must be > 0",
+        ),
+        (
+            lambda d: d["differential"].__setitem__("friction_faces", 7),
+            "differential.friction_faces",
+            "even",
+        ),
+        (
+            lambda d: d["differential"].__setitem__("friction_faces", -2),
+            "differential.friction_faces",
+            "positive",
+        ),
+        (
+            lambda d: d.__setitem__(
+                "differential", {"type": "viscous", "base_viscosity_kSt": -1.0}
+            ),
+            "differential.base_viscosity_kSt",
+            "must be > 0",
+        ),
+        (
+            lambda d: d.__setitem__("differential", {"type": "warp"}),
+            "differential",
+            "expected one of",
+        ),
     ],
 )
 def test_each_bad_value_is_one_line_naming_file_and_key(tmp_path, edit, key, expect):
@@ -98,20 +124,27 @@ def test_each_bad_value_is_one_line_naming_file_and_key(tmp_path, edit, key, exp
 def test_missing_referenced_file(tmp_path):
     path = tmp_path / "car.yaml"
     text = (CONFIGS / "rwd_touring_car.yaml").read_text()
-    path.write_text(text.replace("tyre: tyres/racing_slick.yaml", "tyre: tyres/nowhere.tir")
-                    .replace("differential: diffs/plate.yaml", "differential: diffs/plate.yaml"))
+    path.write_text(
+        text.replace("tyre: tyres/racing_slick.yaml", "tyre: tyres/nowhere.tir").replace(
+            "differential: diffs/plate.yaml", "differential: diffs/plate.yaml"
+        )
+    )
     result, errors = _check(path)
     assert result.exit_code == 2
-    assert any("tyre: file not found: tyres/nowhere.tir" in e and "car.yaml:" in e
-               for e in errors), errors
+    assert any(
+        "tyre: file not found: tyres/nowhere.tir" in e and "car.yaml:" in e for e in errors
+    ), errors
 
 
 def test_errors_inside_a_referenced_file_name_that_file(tmp_path):
     (tmp_path / "diffs").mkdir()
-    (tmp_path / "diffs" / "bad.yaml").write_text("type: plate\nramp_angle_drive_deg: 30\n"
-                                                 "ramp_angle_coast_deg: 45\nfriction_faces: 5\n")
+    (tmp_path / "diffs" / "bad.yaml").write_text(
+        "type: plate\nramp_angle_drive_deg: 30\nramp_angle_coast_deg: 45\nfriction_faces: 5\n"
+    )
     (tmp_path / "tyres").mkdir()
-    (tmp_path / "tyres" / "t.yaml").write_text((CONFIGS / "tyres" / "racing_slick.yaml").read_text())
+    (tmp_path / "tyres" / "t.yaml").write_text(
+        (CONFIGS / "tyres" / "racing_slick.yaml").read_text()
+    )
     path = tmp_path / "car.yaml"
     path.write_text("name: x\ntyre: tyres/t.yaml\ndifferential: diffs/bad.yaml\n")
     result, errors = _check(path)
@@ -126,7 +159,8 @@ def test_all_problems_reported_at_once(tmp_path):
         d["vehicle"]["mass"] = -1
         d["brakes"]["front_bias"] = 1.5
         d["aero"]["colour"] = "red"
-    result, errors = _check(_write_car(tmp_path, edit))
+
+    _result, errors = _check(_write_car(tmp_path, edit))
     keys = sorted(LINE.match(e)["key"] for e in errors)
     assert keys == ["aero.colour", "brakes.front_bias", "vehicle.mass"]
 
@@ -165,10 +199,13 @@ def _leaves(data, prefix=()):
 
 LEAVES = list(_leaves(BASE))
 BAD_VALUES = st.one_of(
-    st.text(max_size=8), st.floats(allow_nan=True, allow_infinity=True),
-    st.integers(-10**6, 10**6), st.none(), st.booleans(),
-    st.lists(st.integers(), max_size=3), st.dictionaries(st.text(max_size=4), st.integers(),
-                                                         max_size=2),
+    st.text(max_size=8),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**6), 10**6),
+    st.none(),
+    st.booleans(),
+    st.lists(st.integers(), max_size=3),
+    st.dictionaries(st.text(max_size=4), st.integers(), max_size=2),
 )
 
 
@@ -183,9 +220,12 @@ def _set(data, path, value):
     return out
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.lists(st.tuples(st.sampled_from(LEAVES), BAD_VALUES), min_size=1, max_size=3),
-       st.booleans())
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.lists(st.tuples(st.sampled_from(LEAVES), BAD_VALUES), min_size=1, max_size=3), st.booleans()
+)
 def test_fuzzed_configs_never_traceback_and_every_error_names_its_key(tmp_path, edits, extra):
     data = BASE
     for path, value in edits:

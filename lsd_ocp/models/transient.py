@@ -1,0 +1,289 @@
+"""The transient vehicle model of thesis Chapter 7 (Eq 7.1-7.8, 7.19-7.20) in track coordinates.
+
+Fourteen states ``x = [U, V, r, omega_1..omega_4, F_z1..F_z4, s_t, n, psi]`` (Eq 7.7) and three
+controls ``u = [delta, gamma_t, T_bias]`` (Eq 7.8).  Compared with the 7-DOF model of
+:mod:`lsd_ocp.models.vehicle`:
+
+- each normal load lags its quasi-static value with ``tau_z F_z_dot + F_z = F_zss`` (Eq 7.1),
+  where ``F_zss`` is Eq 4.8-4.11 evaluated with the accelerations of the current tyre forces
+  (no algebraic loop: the tyres see the lagged loads);
+- there is no engine, gearbox or brake model: ``gamma_t`` [Nm] is the total wheel torque,
+  positive driving and negative braking, split front/rear by ``k_p`` (Eq 7.2-7.3);
+- the driven-axle bias ``T_bias = T_left - T_right`` [Nm] is a control
+  (``T_bias = 2 T_lock`` of Eq 7.3);
+- the position on the track is tracked in curvilinear coordinates (Eq 7.4-7.6).
+
+Axes are SAE; ``n`` is the lateral offset from the centreline, positive to the RIGHT, ``psi``
+the heading relative to the centreline tangent, positive clockwise (like ``r``), and the track
+curvature ``kappa_track`` is positive for RIGHT-hand turns.  With these signs Eq 7.4-7.6 and
+7.15-7.16 hold as printed (derivation in ``docs/vehicle.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+
+from lsd_ocp.models.loads import LoadParams, load_params, normal_loads
+from lsd_ocp.models.smooth import smooth_step
+from lsd_ocp.models.vehicle import (
+    ChassisParams,
+    chassis_forces,
+    chassis_params,
+    diff_yaw_moment,
+    drag_force,
+    slips,
+)
+
+#: Torque width of the smooth switch of the front/rear split k_p between braking and driving,
+#: Nm (small against the kNm torques of a manoeuvre; the wheel torques are continuous anyway
+#: because they vanish at gamma_t = 0).
+EPS_GAMMA = 10.0
+
+__all__ = [
+    "EPS_GAMMA",
+    "TRANSIENT_OUTPUTS",
+    "TransientModel",
+    "build_transient_vehicle",
+    "curvilinear_kinematics",
+    "torque_split",
+    "track_edges",
+    "wheel_torques",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Pure models
+# --------------------------------------------------------------------------------------------
+def torque_split(gamma_t, k_drive: float, k_brake: float, eps: float = EPS_GAMMA):
+    """Rear share ``k_p`` of ``gamma_t``: ``k_drive`` when driving, ``k_brake`` when braking.
+
+    ``k_p = k_brake + (k_drive - k_brake) * 0.5 (1 + tanh(gamma_t / eps))`` [-] (Sec 7.1.1:
+    ``k_p = 1`` on drive for the RWD car and ``1 - B_f`` on braking); ``gamma_t`` [Nm].
+    """
+    return k_brake + (k_drive - k_brake) * smooth_step(gamma_t, eps)
+
+
+def wheel_torques(gamma_t, T_bias, k_p, layout: str = "rwd") -> list:
+    """Wheel torques T_1..T_4, Eq 7.2-7.3 with ``T_bias = T_3 - T_4 = 2 T_lock`` [Nm].
+
+    ``T_{1,2} = (1 - k_p) gamma_t / 2`` and ``T_{3,4} = k_p gamma_t / 2 +/- T_bias / 2``; for a
+    front-driven layout the bias is applied to the front pair instead.
+    """
+    f = (1.0 - k_p) * gamma_t / 2.0
+    r = k_p * gamma_t / 2.0
+    if layout == "rwd":
+        return [f, f, r + T_bias / 2.0, r - T_bias / 2.0]
+    return [f + T_bias / 2.0, f - T_bias / 2.0, r, r]
+
+
+def curvilinear_kinematics(U, V, r, n, psi, kappa_track) -> tuple:
+    """Track-coordinate rates, Eq 7.4-7.6.
+
+    ``s_dot = (U cos psi - V sin psi) / (1 - n kappa)``, ``n_dot = U sin psi + V cos psi``,
+    ``psi_dot = r - kappa s_dot``, with ``n`` [m] positive to the right of the centreline,
+    ``psi`` [rad] positive clockwise, ``kappa`` [1/m] positive for right-hand turns (the centre
+    of curvature lies on the +n side, so a point at offset ``n`` is on radius ``1/kappa - n``).
+
+    Returns
+    -------
+    tuple
+        ``(s_dot [m/s], n_dot [m/s], psi_dot [rad/s])``.
+    """
+    v_t = U * ca.cos(psi) - V * ca.sin(psi)
+    s_dot = v_t / (1.0 - n * kappa_track)
+    n_dot = U * ca.sin(psi) + V * ca.cos(psi)
+    psi_dot = r - kappa_track * s_dot
+    return s_dot, n_dot, psi_dot
+
+
+def track_edges(n, psi, a: float, b: float) -> tuple:
+    """Lateral offsets of the front and rear axle centres, Eq 7.15-7.16 [m].
+
+    ``n_front = n + a sin psi`` and ``n_rear = n - b sin psi`` (positive to the right); the
+    track-edge constraints are ``-t_l <= n_front, n_rear <= t_r``.
+    """
+    return n + a * ca.sin(psi), n - b * ca.sin(psi)
+
+
+# --------------------------------------------------------------------------------------------
+# Assembled model
+# --------------------------------------------------------------------------------------------
+#: Output names of the ``"vehicle_ch7"`` Function, in order.
+TRANSIENT_OUTPUTS = (
+    "xdot", "Sf", "dxds", "ax", "ay", "kappa", "alpha", "Fx", "Fy", "Fz_ss", "power", "T_wheel",
+    "N_diff", "n_front", "n_rear",
+)
+
+_X_NAMES = ("U", "V", "r", "omega1", "omega2", "omega3", "omega4", "Fz1", "Fz2", "Fz3", "Fz4",
+            "s", "n", "psi")
+_X_UNITS = ("m/s", "m/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "N", "N", "N", "N",
+            "m", "m", "rad")
+_U_NAMES = ("delta", "gamma_t", "T_bias")
+_U_UNITS = ("rad", "Nm", "Nm")
+
+
+@dataclass(frozen=True)
+class TransientModel:
+    """A built Chapter 7 model.
+
+    Attributes
+    ----------
+    function : casadi.Function
+        ``"vehicle_ch7"``: inputs ``x, u, kappa_track, p``; outputs :data:`TRANSIENT_OUTPUTS`.
+    x_names, u_names, x_units, u_units : tuple of str
+        State and control names and units.
+    x_scale, u_scale : numpy.ndarray
+        Nominal magnitudes for NLP scaling.
+    layout : str
+        Axle carrying ``T_bias`` (``"rwd"`` or ``"fwd"``).
+    k_drive, k_brake : float
+        Rear torque share on drive and on braking [-].
+    tau_z : float
+        Load lag [s].
+    car : Any
+        The car configuration used.
+    """
+
+    function: ca.Function
+    x_names: tuple[str, ...]
+    u_names: tuple[str, ...]
+    x_units: tuple[str, ...]
+    u_units: tuple[str, ...]
+    x_scale: np.ndarray
+    u_scale: np.ndarray
+    layout: str
+    k_drive: float
+    k_brake: float
+    tau_z: float
+    car: Any = field(repr=False)
+
+    @property
+    def n_x(self) -> int:
+        """Number of states (14)."""
+        return len(self.x_names)
+
+    @property
+    def n_u(self) -> int:
+        """Number of controls (3)."""
+        return len(self.u_names)
+
+
+def build_transient_vehicle(car, tyre: ca.Function, *,
+                            symbolic: Literal["SX", "MX"] = "SX") -> TransientModel:
+    """Assemble the Chapter 7 model into one ``casadi.Function`` named ``"vehicle_ch7"``.
+
+    Parameters
+    ----------
+    car : CarConfig
+        Validated car configuration (``limits`` gives ``tau_z`` and ``k_p``).
+    tyre : casadi.Function
+        ``"tyre"`` (inputs ``kappa, alpha, Fz, lambda_mu``; outputs ``Fx, Fy``), mapped over the
+        four corners.
+    symbolic : {"SX", "MX"}
+        Symbol type used to build the Function.
+
+    Returns
+    -------
+    TransientModel
+        Function inputs: ``x`` (14) = ``U, V`` [m/s], ``r`` [rad/s], ``omega1..4`` [rad/s],
+        ``Fz1..4`` [N], ``s`` [m], ``n`` [m, + right], ``psi`` [rad, + clockwise];
+        ``u`` (3) = ``delta`` [rad], ``gamma_t`` [Nm], ``T_bias`` [Nm];
+        ``kappa_track`` [1/m, + right-hand turn]; ``p`` = ``[lambda_mu]``.
+
+        Outputs: ``xdot`` (14, time derivatives: Eq 4.1-4.3, 4.25-4.26 and 4.32-4.33 without
+        engine inertia or brake model, 7.1, 7.4-7.6); ``Sf = dt/ds`` [s/m] (Eq 7.20);
+        ``dxds = xdot * Sf`` (Eq 7.19); ``ax``, ``ay`` [m/s^2]; ``kappa``, ``alpha``, ``Fx``,
+        ``Fy`` (4 each); ``Fz_ss`` (4) [N]; ``power`` [W] (Eq 7.12, see Notes); ``T_wheel`` (4)
+        [Nm]; ``N_diff`` [Nm] (Eq 6.7); ``n_front``, ``n_rear`` [m] (Eq 7.15-7.16).
+
+    Notes
+    -----
+    ``power = gamma_t / 2 (k_p (omega_3 + omega_4) + (1 - k_p)(omega_1 + omega_2))``: the power
+    delivered by the torque source to both axles (the differential's clutch losses are not
+    counted), which is Eq 7.12's ``gamma_t / 2 (omega_3 + omega_4)`` for the RWD car on drive.
+    """
+    if symbolic not in ("SX", "MX"):
+        raise ValueError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
+    cp = chassis_params(car)
+    lp = load_params(car)
+    lim = car.limits
+    k_drive = float(lim.drive_split_rear)
+    k_brake = float(lim.brake_split_rear if lim.brake_split_rear is not None
+                    else 1.0 - car.brakes.front_bias)
+    layout = car.drivetrain.layout
+    S = ca.SX if symbolic == "SX" else ca.MX
+    x = S.sym("x", 14)
+    u = S.sym("u", 3)
+    kap = S.sym("kappa_track")
+    p = S.sym("p", 1)
+    outs = _transient_equations(x, u, kap, p, cp, lp, tyre, k_drive, k_brake,
+                                float(lim.load_lag), layout)
+    f = ca.Function("vehicle_ch7", [x, u, kap, p], [outs[k] for k in TRANSIENT_OUTPUTS],
+                    ["x", "u", "kappa_track", "p"], list(TRANSIENT_OUTPUTS))
+    if f.has_free():
+        raise RuntimeError(f"vehicle_ch7 Function has free symbols: {f.get_free()}")
+    fz0 = lp.m * lp.g / 4.0
+    x_scale = [30.0, 3.0, 0.5, 100.0, 100.0, 100.0, 100.0, fz0, fz0, fz0, fz0, 100.0, 1.0, 0.1]
+    u_scale = [0.1, 1000.0, 1000.0]
+    return TransientModel(
+        function=f, x_names=_X_NAMES, u_names=_U_NAMES, x_units=_X_UNITS, u_units=_U_UNITS,
+        x_scale=np.asarray(x_scale), u_scale=np.asarray(u_scale), layout=layout,
+        k_drive=k_drive, k_brake=k_brake, tau_z=float(lim.load_lag), car=car,
+    )
+
+
+def _transient_equations(x, u, kap, p, cp: ChassisParams, lp: LoadParams, tyre: ca.Function,
+                         k_drive: float, k_brake: float, tau_z: float, layout: str) -> dict:
+    """Symbolic Chapter 7 equations; returns a dict of named outputs."""
+    U, V, r = x[0], x[1], x[2]
+    omega = [x[3 + i] for i in range(4)]
+    Fz = [x[7 + i] for i in range(4)]
+    n, psi = x[12], x[13]
+    delta, gamma_t, T_bias = u[0], u[1], u[2]
+
+    kappa, alpha = slips(U, V, r, omega, delta, cp)
+    res = tyre.map(4)(kappa=ca.horzcat(*kappa), alpha=ca.horzcat(*alpha), Fz=ca.horzcat(*Fz),
+                      lambda_mu=ca.repmat(p[0], 1, 4))
+    Fx = [res["Fx"][i] for i in range(4)]
+    Fy = [res["Fy"][i] for i in range(4)]
+
+    k_p = torque_split(gamma_t, k_drive, k_brake)
+    T = wheel_torques(gamma_t, T_bias, k_p, layout)
+    omega_dot = [(T[i] - Fx[i] * cp.radii[i]) / cp.J_w for i in range(4)]
+
+    F_X, F_Y, M_z = chassis_forces(Fx, Fy, delta, drag_force(U, cp), cp)
+    ax, ay = F_X / cp.m, F_Y / cp.m
+    Fz_ss = normal_loads(ax, ay, U, lp)
+    Fz_dot = [(Fz_ss[i] - Fz[i]) / tau_z for i in range(4)]
+
+    s_dot, n_dot, psi_dot = curvilinear_kinematics(U, V, r, n, psi, kap)
+    xdot = ca.vertcat(ax + V * r, ay - U * r, M_z / cp.I_zz, *omega_dot, *Fz_dot,
+                      s_dot, n_dot, psi_dot)
+    Sf = 1.0 / s_dot
+    n_front, n_rear = track_edges(n, psi, cp.a, cp.b)
+    power = gamma_t / 2.0 * (k_p * (omega[2] + omega[3]) + (1.0 - k_p) * (omega[0] + omega[1]))
+    if layout == "rwd":
+        N_diff = diff_yaw_moment(T_bias, cp.t_r, cp.R_r)
+    else:
+        N_diff = diff_yaw_moment(T_bias, cp.t_f, cp.R_f)
+    return {
+        "xdot": xdot,
+        "Sf": Sf,
+        "dxds": xdot * Sf,
+        "ax": ax,
+        "ay": ay,
+        "kappa": ca.vertcat(*kappa),
+        "alpha": ca.vertcat(*alpha),
+        "Fx": ca.vertcat(*Fx),
+        "Fy": ca.vertcat(*Fy),
+        "Fz_ss": ca.vertcat(*Fz_ss),
+        "power": power,
+        "T_wheel": ca.vertcat(*T),
+        "N_diff": N_diff,
+        "n_front": n_front,
+        "n_rear": n_rear,
+    }
