@@ -1,0 +1,10 @@
+# Thesis Table 6.5, setup B: aggressive (30 deg drive, 40 deg coast ramps). Parameters the
+# table does not list are those of Table 3.1 / the plate.yaml defaults.
+type: plate
+ramp_angle_drive_deg: 30
+ramp_angle_coast_deg: 40
+friction_faces: 16
+positive_preload: 20              # Nm
+negative_preload_drive: 0         # Nm
+preload_gradient: 0.05
+transition_gain: 1.5
