@@ -83,5 +83,135 @@ def diff_map(config: Path, output: Path | None) -> None:
     click.echo(f"wrote {png}")
 
 
+def _progress_factory(total: int, name: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"gg {name}", unit="pt", disable=None, leave=False)
+
+
+@main.command()
+@click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option(
+    "--diff",
+    "diff",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="A differential YAML that replaces each car's differential.",
+)
+@click.option(
+    "--speeds",
+    default=None,
+    metavar="U1,U2,...",
+    help="Speeds in m/s (default: the config's gg.speeds, 20-60 m/s).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="HDF5 file (default: results/<name>_gg.h5); PNGs go beside it.",
+)
+@_report_errors
+def gg(
+    configs: tuple[Path, ...], diff: Path | None, speeds: str | None, output: Path | None
+) -> None:
+    """QSS GG-V envelopes of one or more cars (thesis Chapter 5), solved by IPOPT."""
+    from lsd_ocp.jobs import gg as job
+
+    result = job.run(
+        list(configs),
+        diff=diff,
+        speeds=job.parse_speeds(speeds),
+        output=output,
+        progress_factory=_progress_factory,
+    )
+    for res in result.results:
+        click.echo(
+            f"\n{res.name} ({res.meta['diff']} differential), {res.meta['form']} form, "
+            f"{res.meta['n_z']} variables x {res.meta['n_g']} constraints per point"
+        )
+        click.echo(
+            f"  {'U [m/s]':>8} {'area [(m/s2)2]':>15} {'peak ay':>8} {'max ax':>8} "
+            f"{'min ax':>8} {'converged':>10}"
+        )
+        for row in res.summary():
+            click.echo(
+                f"  {row['speed']:8.1f} {row['area']:15.2f} {row['ay_peak']:8.3f} "
+                f"{row['ax_max']:8.3f} {row['ax_min']:8.3f} "
+                f"{row['converged']:>5d}/{row['points']:<4d}"
+            )
+    for path in result.files + result.pngs:
+        click.echo(f"wrote {path}")
+    click.echo(f"wall time {result.wall_time:.2f} s")
+    if result.n_failed:
+        raise SolverError(
+            f"{result.n_failed} GG point(s) did not converge; they are flagged "
+            "in the result file ('converged' = false) and left out of areas"
+        )
+
+
+@main.command()
+@click.argument("track", type=click.Path(path_type=Path))
+@click.option(
+    "--method",
+    type=click.Choice(["qss"]),
+    default="qss",
+    show_default=True,
+    help="qss: GG-V map + forward/backward speed profile (thesis Sec 5.3).",
+)
+@click.option(
+    "--diff",
+    "diff",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="A differential YAML that replaces the car's differential.",
+)
+@click.option(
+    "--friction",
+    type=float,
+    default=None,
+    help="Road friction scale lambda_mu (Sec 7.3.1), e.g. 0.85.",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="HDF5 file (default: results/<track>_qss.h5); PNGs go beside it.",
+)
+@_report_errors
+def lap(
+    track: Path, method: str, diff: Path | None, friction: float | None, output: Path | None
+) -> None:
+    """Lap time of the car named in the TRACK file."""
+    from lsd_ocp.jobs import lap as job
+
+    result = job.run_qss(
+        track, diff=diff, friction=friction, output=output, progress_factory=_progress_factory
+    )
+    lp = result.lap
+    click.echo(
+        f"{result.name}: QSS lap time {lp.lap_time:.3f} s over {lp.s[-1]:.0f} m "
+        f"({'closed' if lp.closed else 'open'}), speed {lp.U.min():.1f}-{lp.U.max():.1f}"
+        " m/s"
+    )
+    click.echo(
+        f"  GG-V map {result.map_time:.2f} s ({len(result.ggv.speeds)} speeds), "
+        f"speed profile {result.lap_time_wall:.3f} s"
+    )
+    if lp.outside_map:
+        click.echo(
+            f"  note: {lp.outside_map} points lie outside the map's speed range "
+            "(nearest envelope used)"
+        )
+    for path in result.files:
+        click.echo(f"wrote {path}")
+    if result.ggv.n_failed:
+        raise SolverError(
+            f"{result.ggv.n_failed} GG point(s) did not converge; the lap used "
+            "the converged ones only"
+        )
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -105,6 +105,9 @@ def write(path: str | Path, result: ResultFile) -> Path:
                 for vname, var in variables.items():
                     _write_var(grp, vname, var)
                 _attach_scales(grp, variables)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

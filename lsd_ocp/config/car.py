@@ -10,12 +10,14 @@ from pydantic import Field
 
 from lsd_ocp.config._base import StrictModel
 from lsd_ocp.config.differential import DiffConfig
+from lsd_ocp.config.gg import GGSettings
 from lsd_ocp.config.tyre import TyreConfig
 from lsd_ocp.config.vehicle import Aero, Brakes, Chassis, Drivetrain, Limits
 
 
 class CarConfig(StrictModel):
-    """A complete car: chassis, drivetrain, brakes, aero, tyre, differential and limits."""
+    """A complete car: chassis, drivetrain, brakes, aero, tyre, differential, limits, and the
+    settings of the GG-V envelope computed for it."""
 
     name: str = Field("car", description="a short name used in tables and plot legends")
     description: str = Field("", description="free text")
@@ -26,3 +28,4 @@ class CarConfig(StrictModel):
     tyre: TyreConfig
     differential: DiffConfig
     limits: Limits = Field(default_factory=Limits)
+    gg: GGSettings = Field(default_factory=GGSettings)

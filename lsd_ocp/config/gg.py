@@ -1,0 +1,59 @@
+"""Schema of the ``gg:`` section: GG-V envelope settings (thesis Sec 5.1, Eq 5.1-5.12)."""
+
+from __future__ import annotations
+
+import math
+from itertools import pairwise
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from lsd_ocp.config._base import PositiveFloat, StrictModel
+
+
+class SolverSettings(StrictModel):
+    """Options of the small QSS NLPs."""
+
+    method: Literal["ipopt", "sqpmethod"] = Field(
+        "ipopt", description="IPOPT (interior point) or CasADi's SQP with qpOASES"
+    )
+    tol: PositiveFloat = Field(1e-8, description="convergence tolerance [-]")
+    max_iter: int = Field(300, ge=1, description="iteration limit per point")
+    retries: int = Field(2, ge=0, description="retries of a failed point from converged neighbours")
+
+
+class GGSettings(StrictModel):
+    """How the GG-V map is computed."""
+
+    speeds: list[PositiveFloat] = Field(
+        default_factory=lambda: [20.0, 30.0, 40.0, 50.0, 60.0],
+        min_length=1,
+        description="speeds of the envelopes [m/s] (thesis Table 5.2: 20-60 m/s)",
+    )
+    points: int = Field(
+        73, ge=9, description="boundary points per envelope, from full traction to full braking"
+    )
+    form: Literal["polar", "slice"] = Field(
+        "polar",
+        description="polar: maximise the radius along directions about the envelope centre; "
+        "slice: the thesis form, maximise ay at fixed ax (Eq 5.7-5.8)",
+    )
+    max_sideslip_deg: PositiveFloat = Field(
+        8.0, lt=45.0, description="beta_max of Eq 5.9 [deg] (lsd-ocp default)"
+    )
+    min_inside_load: PositiveFloat = Field(
+        100.0, description="F_zmin of Eq 5.9, inside-wheel load floor [N] (lsd-ocp default)"
+    )
+    solver: SolverSettings = Field(default_factory=SolverSettings)
+
+    @field_validator("speeds")
+    @classmethod
+    def _increasing(cls, v: list[float]) -> list[float]:
+        if any(b <= a for a, b in pairwise(v)):
+            raise ValueError("must be strictly increasing")
+        return v
+
+    @property
+    def max_sideslip(self) -> float:
+        """[rad]"""
+        return math.radians(self.max_sideslip_deg)

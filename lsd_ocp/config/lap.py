@@ -1,0 +1,52 @@
+"""Schema of a track file: the car, the method, the track source and the lap settings.
+
+A track file names the vehicle config (``vehicle:``, usually a path to a car YAML), the method
+(``qss`` or ``transient``), the track geometry (``source:``, see ``config/track.py``) and the
+road friction scale of thesis Sec 7.3.1 (``friction``, multiplying both tyre friction peaks).
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config.car import CarConfig
+from lsd_ocp.config.track import TrackSource
+
+
+class QSSLapSettings(StrictModel):
+    """The QSS lap of thesis Sec 5.3: GG-V map speeds and the start of an open track."""
+
+    speeds: list[PositiveFloat] | None = Field(
+        None,
+        description="speeds of the GG-V map used along the lap [m/s]; default: 10 m/s up to "
+        "98 % of the rev-limited top speed, in 7 steps",
+    )
+    points: int = Field(37, ge=9, description="boundary points per envelope of the lap's map")
+    start_speed: PositiveFloat | None = Field(
+        None, description="open tracks: speed at the start [m/s]; default: the cornering limit"
+    )
+
+    @field_validator("speeds")
+    @classmethod
+    def _increasing(cls, v: list[float] | None) -> list[float] | None:
+        if v is not None and any(b <= a for a, b in itertools.pairwise(v)):
+            raise ValueError("must be strictly increasing")
+        return v
+
+
+class LapConfig(StrictModel):
+    """A track file."""
+
+    name: str = Field("track", description="a short name for tables and plots")
+    description: str = Field("", description="free text")
+    vehicle: CarConfig
+    method: Literal["qss", "transient"] = Field("qss", description="QSS (Sec 5.3) or transient")
+    source: TrackSource
+    friction: PositiveFloat = Field(
+        1.0, le=2.0, description="road friction scale lambda_mu (Sec 7.3.1) [-]"
+    )
+    qss: QSSLapSettings = Field(default_factory=QSSLapSettings)

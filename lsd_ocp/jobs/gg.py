@@ -1,0 +1,167 @@
+"""``lsd-ocp gg``: GG-V envelopes of one or more cars, to HDF5 and PNG (thesis Chapter 5)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+
+from lsd_ocp import plots, results
+from lsd_ocp.errors import InputError
+from lsd_ocp.jobs.common import LoadedCar, build_models, load_car
+from lsd_ocp.qss.gg import GGResult, GGSolver
+from lsd_ocp.qss.gg_problem import POINT_UNITS
+
+
+@dataclass
+class GGJob:
+    """What one ``gg`` run produced."""
+
+    results: list[GGResult]
+    files: list[Path] = field(default_factory=list)
+    pngs: list[Path] = field(default_factory=list)
+    wall_time: float = 0.0
+
+    @property
+    def n_failed(self) -> int:
+        return sum(r.n_failed for r in self.results)
+
+
+def parse_speeds(text: str | None) -> list[float] | None:
+    """``"20,30,40"`` -> [20.0, 30.0, 40.0]; raises InputError on bad values."""
+    if text is None:
+        return None
+    try:
+        speeds = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(
+            f"--speeds: expected comma-separated numbers in m/s, got {text!r}"
+        ) from None
+    if not speeds or any(not np.isfinite(v) or v <= 0 for v in speeds):
+        raise InputError(f"--speeds: expected positive speeds in m/s, got {text!r}")
+    if any(b <= a for a, b in pairwise(speeds)):
+        raise InputError(f"--speeds: expected strictly increasing speeds, got {text!r}")
+    return speeds
+
+
+def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> GGResult:
+    """The GG-V map of one loaded car."""
+    car = loaded.car
+    vm, tyre = build_models(car)
+    solver = GGSolver(vm, tyre, car.gg)
+    sp = speeds if speeds is not None else car.gg.speeds
+    t0 = time.perf_counter()
+    res = solver.compute(sp, name=car.name, progress=progress)
+    res.meta["wall_time"] = time.perf_counter() - t0
+    res.meta["diff"] = car.differential.type
+    return res
+
+
+def to_result_file(res: GGResult, loaded: LoadedCar) -> results.ResultFile:
+    """The HDF5 layout of a GG run (see docs/results.md)."""
+    speeds = res.speeds
+    envs = res.envelopes
+    V = results.Var
+    env_group = {
+        "speeds": V(speeds, "m/s", ("speeds",)),
+        "theta": V(
+            np.array([e.theta for e in envs]),
+            "rad" if res.meta.get("form") == "polar" else "m/s^2",
+            ("speeds", "point"),
+        ),
+        "ax": V(
+            np.array([e.ax for e in envs]),
+            "m/s^2",
+            ("speeds", "point"),
+            "longitudinal acceleration on the envelope (ay >= 0 side)",
+        ),
+        "ay": V(
+            np.array([e.ay for e in envs]),
+            "m/s^2",
+            ("speeds", "point"),
+            "lateral acceleration on the envelope (right-hand turn, SAE)",
+        ),
+        "converged": V(np.array([e.converged for e in envs]), "1", ("speeds", "point")),
+        "area": V(
+            np.array([e.area for e in envs]),
+            "m^2/s^4",
+            ("speeds",),
+            "area of the full (mirrored) envelope",
+        ),
+        "ax_centre": V(np.array([e.ax_c for e in envs]), "m/s^2", ("speeds",)),
+        "iterations": V(np.array([e.iterations for e in envs]), "1", ("speeds", "point")),
+        "solve_time": V(np.array([e.solve_time for e in envs]), "s", ("speeds", "point")),
+        "status": V(np.array([e.status for e in envs], dtype=object), "1", ("speeds", "point")),
+    }
+    pts = {"speeds": V(speeds, "m/s", ("speeds",))}
+    for name, unit in POINT_UNITS.items():
+        if name in ("ax", "ay"):
+            continue
+        arr = np.array([e.outputs[name] for e in envs])
+        dims = ("speeds", "point") + (
+            ("wheel",) if arr.ndim == 3 and arr.shape[2] == 4 else ("k",) if arr.ndim == 3 else ()
+        )
+        pts[name] = V(arr, unit, dims)
+    return results.ResultFile(
+        kind="gg",
+        groups={"envelope": env_group, "points": pts},
+        group_attrs={
+            "envelope": {
+                "form": res.meta.get("form"),
+                "n_points": res.meta["points"],
+                "lambda_mu": res.meta["lambda_mu"],
+                "nlp_variables": res.meta["n_z"],
+                "nlp_constraints": res.meta["n_g"],
+                "method": res.meta["method"],
+                "wall_time": res.meta.get("wall_time", 0.0),
+                "n_failed": res.n_failed,
+            },
+            "points": {
+                "T_lock_convention": "T_lock = |T_left - T_right| (full "
+                "difference; thesis Ch. 3); Ch. 7 values are half",
+                "wheel_order": "FL, FR, RL, RR",
+            },
+        },
+        attrs={
+            "config_yaml": loaded.yaml_text,
+            "config_file": str(loaded.path),
+            "name": res.name,
+            "differential": res.meta.get("diff", ""),
+        },
+    )
+
+
+def run(
+    configs: list[Path],
+    *,
+    diff: Path | None = None,
+    speeds: list[float] | None = None,
+    output: Path | None = None,
+    progress_factory=None,
+) -> GGJob:
+    """Load every config, compute its GG-V map, write one HDF5 per car and the PNGs."""
+    loaded = [load_car(c, diff) for c in configs]
+    names = [lc.car.name for lc in loaded]
+    if len(set(names)) != len(names):
+        names = [f"{lc.car.name}_{i}" for i, lc in enumerate(loaded)]
+    base = Path(output) if output is not None else Path("results") / f"{names[0]}_gg.h5"
+    job = GGJob(results=[])
+    t0 = time.perf_counter()
+    for lc, name in zip(loaded, names, strict=True):
+        sp = speeds if speeds is not None else lc.car.gg.speeds
+        total = len(sp) * lc.car.gg.points
+        bar = progress_factory(total, name) if progress_factory else None
+        res = compute(lc, speeds, progress=(bar.update if bar else None))
+        if bar:
+            bar.close()
+        res.name = name
+        job.results.append(res)
+        path = base if len(loaded) == 1 else base.with_name(f"{base.stem}_{name}.h5")
+        job.files.append(results.write(path, to_result_file(res, lc)))
+    job.pngs.append(plots.gg_envelopes(job.results, base.with_suffix(".png")))
+    job.pngs.append(plots.gg_diff_traces(job.results, base.with_name(base.stem + "_diff.png")))
+    job.wall_time = time.perf_counter() - t0
+    return job

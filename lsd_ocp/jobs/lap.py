@@ -1,0 +1,155 @@
+"""``lsd-ocp lap``: lap times on a track file (QSS method of thesis Sec 5.3)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsd_ocp import plots, results
+from lsd_ocp.config.loader import dump_resolved, load_data, validate
+from lsd_ocp.errors import InputError
+from lsd_ocp.jobs.common import LoadedCar, build_models
+from lsd_ocp.jobs.gg import to_result_file
+from lsd_ocp.qss.gg import GGResult, GGSolver
+from lsd_ocp.qss.lap import QSSLap, qss_lap
+
+
+@dataclass
+class LapJob:
+    """What one ``lap`` run produced."""
+
+    name: str
+    lap: QSSLap
+    ggv: GGResult
+    track: Any
+    files: list[Path] = field(default_factory=list)
+    map_time: float = 0.0
+    lap_time_wall: float = 0.0
+
+
+def load_lap_config(
+    path: str | Path,
+    *,
+    diff: str | Path | None = None,
+    friction: float | None = None,
+    method: str | None = None,
+):
+    """The validated track file (with command-line overrides) and its resolved YAML text."""
+    from lsd_ocp.config.lap import LapConfig
+
+    data, src = load_data(path)
+    if isinstance(data, dict):
+        if diff is not None:
+            ddata, _ = load_data(diff)
+            vehicle = data.get("vehicle")
+            if isinstance(vehicle, dict):
+                data["vehicle"] = {**vehicle, "differential": ddata}
+                src.files[("vehicle", "differential")] = Path(diff).resolve()
+        if friction is not None:
+            data["friction"] = friction
+        if method is not None:
+            data["method"] = method
+    return validate(data, LapConfig, src), dump_resolved(data)
+
+
+def default_map_speeds(car) -> list[float]:
+    """10 m/s up to 98 % of the rev-limited top speed (top gear at the rev limit), 7 speeds."""
+    gb = car.drivetrain.gearbox
+    driven_r = (
+        car.vehicle.rolling_radius_rear
+        if car.drivetrain.layout == "rwd"
+        else car.vehicle.rolling_radius_front
+    )
+    top = car.drivetrain.engine.max_speed * driven_r / gb.ratios[-1]
+    return [float(v) for v in np.linspace(10.0, 0.98 * top, 7)]
+
+
+def run_qss(
+    path: str | Path, *, diff=None, friction=None, output: Path | None = None, progress_factory=None
+) -> LapJob:
+    """GG-V map of the track file's car, then the QSS lap along the track's line."""
+    cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss")
+    track = cfg.source.build(cfg.name)
+    car = cfg.vehicle
+    speeds = cfg.qss.speeds or default_map_speeds(car)
+    settings = car.gg.model_copy(update={"points": cfg.qss.points})
+    vm, tyre = build_models(car)
+    t0 = time.perf_counter()
+    solver = GGSolver(vm, tyre, settings)
+    bar = progress_factory(len(speeds) * settings.points, cfg.name) if progress_factory else None
+    ggv = solver.compute(
+        speeds, lam=cfg.friction, name=car.name, progress=bar.update if bar else None
+    )
+    if bar:
+        bar.close()
+    ggv.meta["diff"] = car.differential.type
+    map_time = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    s, kappa = track.s, track.kappa
+    if track.closed:  # the last sample repeats the first
+        s, kappa = s[:-1], kappa[:-1]
+    try:
+        lap = qss_lap(ggv.ggv_map(), s, kappa, closed=track.closed, v_start=cfg.qss.start_speed)
+    except ValueError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    lap_wall = time.perf_counter() - t1
+    job = LapJob(
+        name=cfg.name, lap=lap, ggv=ggv, track=track, map_time=map_time, lap_time_wall=lap_wall
+    )
+    out = Path(output) if output is not None else Path("results") / f"{cfg.name}_qss.h5"
+    job.files.append(results.write(out, _result_file(job, cfg, text, path)))
+    job.files.extend(
+        plots.qss_lap(
+            lap,
+            track,
+            out.with_name(out.stem + "_speed.png"),
+            out.with_name(out.stem + "_map.png"),
+            title=cfg.name,
+        )
+    )
+    return job
+
+
+def _result_file(job: LapJob, cfg, text: str, path) -> results.ResultFile:
+    lap = job.lap
+    V = results.Var
+    gg_part = to_result_file(job.ggv, LoadedCar(cfg.vehicle, Path(path), text))
+    groups = {
+        "lap": {
+            "s": V(lap.s, "m", ("s",)),
+            "t": V(lap.t, "s", ("s",)),
+            "U": V(lap.U, "m/s", ("s",)),
+            "ax": V(lap.ax, "m/s^2", ("s",)),
+            "ay": V(lap.ay, "m/s^2", ("s",)),
+            "kappa": V(lap.kappa, "1/m", ("s",)),
+            "U_limit": V(lap.U_limit, "m/s", ("s",), "cornering speed limit"),
+        },
+        "envelope": gg_part.groups["envelope"],
+    }
+    return results.ResultFile(
+        kind="lap",
+        groups=groups,
+        group_attrs={
+            "lap": {
+                "lap_time": lap.lap_time,
+                "method": "qss",
+                "closed": lap.closed,
+                "converged": job.ggv.n_failed == 0,
+                "points_outside_map": lap.outside_map,
+                "map_wall_time": job.map_time,
+                "lap_wall_time": job.lap_time_wall,
+                "friction": cfg.friction,
+            },
+            "envelope": gg_part.group_attrs["envelope"],
+        },
+        attrs={
+            "config_yaml": text,
+            "config_file": str(path),
+            "name": cfg.name,
+            "differential": cfg.vehicle.differential.type,
+        },
+    )

@@ -1,0 +1,115 @@
+"""PNG figures of results (matplotlib, Agg backend; no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+_STYLES = ["-", "--", ":", "-."]
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def gg_envelopes(results: list, path: Path) -> Path:
+    """GG-V envelopes: one panel per speed, the configs overlaid (mirrored to ay < 0)."""
+    speeds = sorted({float(s) for r in results for s in r.speeds})
+    n = len(speeds)
+    cols = min(n, 3)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+    for k, U in enumerate(speeds):
+        ax = axes[k // cols][k % cols]
+        for i, res in enumerate(results):
+            env = next((e for e in res.envelopes if abs(e.speed - U) < 1e-9), None)
+            if env is None:
+                continue
+            ok = env.converged
+            ay, axx = env.ay[ok], env.ax[ok]
+            (line,) = ax.plot(ay, axx, _STYLES[i % 4], label=res.name)
+            ax.plot(-ay, axx, _STYLES[i % 4], color=line.get_color())
+            if (~ok).any():
+                ax.plot(
+                    env.ay[~ok],
+                    env.ax[~ok],
+                    "x",
+                    color="red",
+                    label="unconverged" if i == 0 else None,
+                )
+        ax.set_title(f"U = {U:g} m/s")
+        ax.set_xlabel("lateral acceleration a_y [m/s²]")
+        ax.set_ylabel("longitudinal acceleration a_x [m/s²]")
+        ax.set_aspect("equal")
+        ax.grid(True, alpha=0.3)
+        if k == 0:
+            ax.legend(fontsize=8)
+    for k in range(n, rows * cols):
+        axes[k // cols][k % cols].axis("off")
+    fig.suptitle("GG-V envelopes")
+    return _save(fig, path)
+
+
+def gg_diff_traces(results: list, path: Path) -> Path:
+    """Locking torque T_lock and differential yaw moment N_diff along each envelope."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for i, res in enumerate(results):
+        for env in res.envelopes:
+            ok = env.converged
+            x = np.degrees(env.theta) if res.meta.get("form") == "polar" else env.ax
+            lbl = f"{res.name}, {env.speed:g} m/s"
+            a1.plot(x[ok], env.outputs["T_lock"][ok], _STYLES[i % 4], label=lbl)
+            a2.plot(x[ok], env.outputs["N_diff"][ok], _STYLES[i % 4], label=lbl)
+    polar = all(r.meta.get("form") == "polar" for r in results)
+    a2.set_xlabel(
+        "direction θ around the envelope [deg] (0 = traction, 180 = braking)"
+        if polar
+        else "a_x [m/s²]"
+    )
+    a1.set_ylabel("T_lock = |T_left − T_right| [N m]")
+    a2.set_ylabel("N_diff [N m]")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    a1.legend(fontsize=7, ncol=2)
+    fig.suptitle("Differential locking torque and yaw moment along the envelope")
+    return _save(fig, path)
+
+
+def qss_lap(lap, track, path_speed: Path, path_map: Path, title: str = "") -> tuple[Path, Path]:
+    """Speed (and accelerations) against distance, and the track map coloured by speed."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    a1.plot(lap.s, lap.U, label="U")
+    a1.plot(lap.s, np.minimum(lap.U_limit, lap.U.max() * 1.2), ":", lw=0.8, label="cornering limit")
+    a1.set_ylabel("speed [m/s]")
+    a1.legend(fontsize=8)
+    a2.plot(lap.s, lap.ax, label="a_x")
+    a2.plot(lap.s, lap.ay, label="a_y")
+    a2.set_ylabel("acceleration [m/s²]")
+    a2.set_xlabel("distance s [m]")
+    a2.legend(fontsize=8)
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{title} QSS lap: {lap.lap_time:.3f} s")
+    p1 = _save(fig, path_speed)
+    fig, ax = plt.subplots(figsize=(7, 7))
+    x = np.interp(lap.s, track.s, track.x)
+    y = np.interp(lap.s, track.s, track.y)
+    sc = ax.scatter(x, y, c=lap.U, s=3, cmap="viridis")
+    fig.colorbar(sc, ax=ax, label="speed [m/s]")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{title} speed along the line")
+    p2 = _save(fig, path_map)
+    return p1, p2
