@@ -5,7 +5,7 @@ Layout (netCDF4/CF-like, plain h5py):
 * root attributes ``lsd_ocp_version``, ``casadi_version``, ``ipopt_version``, ``created``
   (ISO 8601 UTC), ``kind`` (which job wrote the file) and, where a config produced the result,
   ``config_yaml`` (the resolved config) and ``config_file``;
-* one HDF5 group per part of the result; every dataset carries a ``units`` attribute (``"1"``
+* root-level datasets (group name ``"/"``) and one HDF5 group per part of the result; every dataset carries a ``units`` attribute (``"1"``
   for dimensionless, as in CF) and, where it has named dimensions, a ``dims`` attribute, with
   the dimension datasets attached as HDF5 dimension scales when they exist in the same group.
 
@@ -99,7 +99,7 @@ def write(path: str | Path, result: ResultFile) -> Path:
             for k, v in {**provenance(), "kind": result.kind, **result.attrs}.items():
                 h5.attrs[k] = _to_attr(v)
             for gname, variables in result.groups.items():
-                grp = h5.require_group(gname)
+                grp = h5 if gname in ("", "/") else h5.require_group(gname)
                 for k, v in result.group_attrs.get(gname, {}).items():
                     grp.attrs[k] = _to_attr(v)
                 for vname, var in variables.items():
@@ -146,12 +146,15 @@ def read(path: str | Path) -> ResultFile:
         attrs = {k: _from_attr(v) for k, v in h5.attrs.items()}
         kind = str(attrs.pop("kind", ""))
         out = ResultFile(kind=kind, attrs=attrs)
-        for gname, grp in h5.items():
-            if not isinstance(grp, h5py.Group):
+        groups = [("/", h5)] + [(n, g) for n, g in h5.items() if isinstance(g, h5py.Group)]
+        for gname, grp in groups:
+            datasets = [(n, d) for n, d in grp.items() if isinstance(d, h5py.Dataset)]
+            if gname == "/" and not datasets:
                 continue
-            out.group_attrs[gname] = {k: _from_attr(v) for k, v in grp.attrs.items()}
+            if gname != "/":
+                out.group_attrs[gname] = {k: _from_attr(v) for k, v in grp.attrs.items()}
             out.groups[gname] = {}
-            for vname, ds in grp.items():
+            for vname, ds in datasets:
                 data = ds[()]
                 if ds.dtype.kind == "O" or h5py.check_string_dtype(ds.dtype) is not None:
                     data = np.asarray(ds.asstr()[()])

@@ -107,7 +107,8 @@ def to_result_file(res: GGResult, loaded: LoadedCar) -> results.ResultFile:
         pts[name] = V(arr, unit, dims)
     return results.ResultFile(
         kind="gg",
-        groups={"envelope": env_group, "points": pts},
+        groups={"/": {"speeds": V(speeds, "m/s", ("speeds",))}, "envelope": env_group,
+                "points": pts},
         group_attrs={
             "envelope": {
                 "form": res.meta.get("form"),

@@ -107,6 +107,25 @@ class GGSolver:
         self.solver = Solver(self.problem, method=s.method, tol=s.tol, max_iter=s.max_iter)
         self.wheelbase = vm.car.vehicle.l
 
+    @property
+    def _multistart(self) -> bool:
+        """Free differential inputs (the active clutch) make the NLP multi-modal: an open-like
+        and a locked-like local optimum often coexist, so both are tried."""
+        return self.problem.meta["n_extra"] > 0 and not self.problem.meta["locked_exact"]
+
+    def _best_over_inputs(self, U, theta, ax_c, lam, sol: Solution) -> Solution:
+        """Re-solve from ``sol`` with the diff inputs at each bound; keep the best optimum."""
+        pr = self.problem
+        k = slice(8, 8 + pr.meta["n_extra"])
+        best = sol
+        for bound in (pr.lbz[k], pr.ubz[k]):
+            z0 = sol.z.copy()
+            z0[k] = bound
+            trial = self.solver.solve(z0, self._p(U, theta, ax_c, lam))
+            if trial.success and trial.f < best.f - 1e-9:
+                best = trial
+        return best
+
     # -- one point -------------------------------------------------------------------------
     def _p(self, U: float, theta: float, ax_c: float, lam: float) -> np.ndarray:
         return np.array([U, theta, ax_c, lam])
@@ -188,6 +207,8 @@ class GGSolver:
                 starts.append(inner)
             starts.extend(self._guess(U, th_p, c, f * rho0) for f in (1.0, 0.5, 0.25))
             sol = self.solve_point(U, th_p, c, lam, starts)
+            if self._multistart and sol.success:
+                sol = self._best_over_inputs(U, th_p, c, lam, sol)
             sols.append(sol)
             prev = sol if sol.success else prev
             if progress is not None:

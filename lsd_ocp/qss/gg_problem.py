@@ -93,6 +93,7 @@ def build_gg_problem(
     form: str = "polar",
     max_sideslip: float = np.radians(8.0),
     min_inside_load: float = 100.0,
+    side: int = 1,
 ) -> Problem:
     """Build the GG NLP for the 7-DOF model ``vm`` (a ``VehicleModel`` with static diff).
 
@@ -102,7 +103,11 @@ def build_gg_problem(
     tyre : the tyre Function (for the slope constraint dFy/dalpha of the outside tyres).
     form : ``"polar"`` or ``"slice"`` (see the module docstring).
     max_sideslip : beta_max [rad].  min_inside_load : F_zmin [N].
+    side : +1 for right-hand turns (ay >= 0, the default), -1 for left-hand turns; the car is
+        symmetric, so -1 exists to check that symmetry rather than assume it.
     """
+    if side not in (1, -1):
+        raise ValueError(f"side must be +1 or -1, got {side!r}")
     if form not in ("polar", "slice"):
         raise ValueError(f"form must be 'polar' or 'slice', got {form!r}")
     car = vm.car
@@ -126,9 +131,9 @@ def build_gg_problem(
     extra = w[8 : 8 + len(extra_names)]
     rho = w[-1]
     if form == "polar":
-        ax_t, ay_t = ax_c + rho * ca.cos(theta), rho * ca.sin(theta)
+        ax_t, ay_t = ax_c + rho * ca.cos(theta), side * rho * ca.sin(theta)
     else:
-        ax_t, ay_t = ax_c, rho
+        ax_t, ay_t = ax_c, side * rho
 
     throttle = smooth_relu(u_tb, EPS_UNIT)
     brake = smooth_relu(-u_tb, EPS_UNIT)
@@ -149,10 +154,20 @@ def build_gg_problem(
         g_names.append("locked")
 
     dfy = tyre.factory("dFy_dalpha", ["kappa", "alpha", "Fz", "lambda_mu"], ["jac:Fy:alpha"])
-    slope = [dfy(kappa[n], alpha[n], Fz[n], lam) / Fz[n] for n in (0, 2)]  # outside: left
+    outside, inside = ((0, 2), (1, 3)) if side == 1 else ((1, 3), (0, 2))
+    # dFy/dalpha / Fz of each outside tyre: positive before the force peak.  (The slope of an
+    # odd force curve is even in alpha, so the same test holds in left-hand turns.)
+    slope = [dfy(kappa[n], alpha[n], Fz[n], lam) / Fz[n] for n in outside]
     engine_max = car.drivetrain.engine.max_speed
-    g_in = [out["omega_e"] / engine_max, V / U, *slope, Fz[1] / 1e3, Fz[3] / 1e3]
-    g_in_names = ["engine_speed", "sideslip", "slope_fl", "slope_rl", "Fz_fr", "Fz_rr"]
+    g_in = [out["omega_e"] / engine_max, V / U, *slope, Fz[inside[0]] / 1e3, Fz[inside[1]] / 1e3]
+    g_in_names = [
+        "engine_speed",
+        "sideslip",
+        "slope_front_outside",
+        "slope_rear_outside",
+        "Fz_front_inside",
+        "Fz_rear_inside",
+    ]
     tb = np.tan(max_sideslip)
     lbg = np.r_[np.zeros(len(g_eq)), -np.inf, -tb, 0.0, 0.0, [min_inside_load / 1e3] * 2]
     ubg = np.r_[np.zeros(len(g_eq)), 1.0, tb, np.inf, np.inf, np.inf, np.inf]
