@@ -611,3 +611,8 @@ def test_describe_rows():
     assert mu == pytest.approx(1.60, abs=1e-4)  # = pDy1 at Fz = Fz0 (F.12)
     rows = MFTyreConfig(model="mf", tir=SAMPLE).describe(peaks=False)
     assert ("tyre.FNOMIN", 3800.0, "N") in rows
+
+
+def test_the_real_tir_files_are_there():
+    # The parametrised tests above run on these; an empty list would silently skip them.
+    assert {p.name for p in TIR_FILES} == {"Sedan_Pac02Tire.tir", "mf_185_80R14.tir"}
