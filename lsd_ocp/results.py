@@ -5,7 +5,8 @@ Layout (netCDF4/CF-like, plain h5py):
 * root attributes ``lsd_ocp_version``, ``casadi_version``, ``ipopt_version``, ``created``
   (ISO 8601 UTC), ``kind`` (which job wrote the file) and, where a config produced the result,
   ``config_yaml`` (the resolved config) and ``config_file``;
-* root-level datasets (group name ``"/"``) and one HDF5 group per part of the result; every dataset carries a ``units`` attribute (``"1"``
+* root-level datasets (group name ``"/"``) and one HDF5 group per part of the result;
+  every dataset carries a ``units`` attribute (``"1"``
   for dimensionless, as in CF) and, where it has named dimensions, a ``dims`` attribute, with
   the dimension datasets attached as HDF5 dimension scales when they exist in the same group.
 
