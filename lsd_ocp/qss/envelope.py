@@ -102,6 +102,28 @@ class GGVMap:
         hi, lo = self.ax_limits(speed, ay)
         return lo - tol <= ax <= hi + tol
 
+    def table(self, n_speed: int = 241, n_lat: int = 241) -> LimitTable:
+        """The limits tabulated on a regular (speed, ay / ay_peak) grid, for fast lookups."""
+        v = np.linspace(self.speeds[0], self.speeds[-1], n_speed)
+        q = np.linspace(0.0, 1.0, n_lat)
+        ayp = self.ay_peak(v)
+        hi = np.empty((n_speed, n_lat))
+        lo = np.empty((n_speed, n_lat))
+        for i, vi in enumerate(v):
+            j0, j1, w = self._bracket(float(vi))
+            a = q * ayp[i]
+            h0, l0 = self._branches[j0].ax_limits(a)
+            h1, l1 = self._branches[j1].ax_limits(a)
+            hi[i], lo[i] = (1 - w) * h0 + w * h1, (1 - w) * l0 + w * l1
+        return LimitTable(
+            float(v[0]),
+            float(v[1] - v[0]) if n_speed > 1 else 1.0,
+            ayp.tolist(),
+            hi.tolist(),
+            lo.tolist(),
+            n_lat - 1,
+        )
+
     def area(self, j: int) -> float:
         """Area of the full (mirrored) envelope at ``speeds[j]`` ((m/s^2)^2), shoelace formula."""
         ok = np.asarray(self.converged[j], dtype=bool)
@@ -114,3 +136,35 @@ def envelope_area(ax: np.ndarray, ay: np.ndarray) -> float:
     x = np.concatenate([ay, -ay[::-1]])
     y = np.concatenate([ax, ax[::-1]])
     return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+@dataclass(frozen=True)
+class LimitTable:
+    """Envelope limits on a regular grid; :meth:`limits` is pure-Python bilinear lookup.
+
+    Rows are speeds ``v0 + i * dv``; columns are ``ay / ay_peak(v)`` from 0 to 1.  Speeds
+    outside the grid are clamped to it, and ``|ay|`` above the peak is clamped to the peak.
+    """
+
+    v0: float
+    dv: float
+    ay_peak: list[float]
+    hi: list[list[float]]
+    lo: list[list[float]]
+    n_q: int
+
+    def limits(self, speed: float, ay: float) -> tuple[float, float]:
+        """(max, min) ax at ``speed`` and lateral acceleration ``ay``."""
+        x = (speed - self.v0) / self.dv
+        n = len(self.ay_peak) - 1
+        i = min(max(int(x), 0), n - 1) if n > 0 else 0
+        w = min(max(x - i, 0.0), 1.0) if n > 0 else 0.0
+        ayp = (1 - w) * self.ay_peak[i] + w * self.ay_peak[min(i + 1, n)]
+        y = min(abs(ay) / ayp, 1.0) * self.n_q if ayp > 0 else 0.0
+        k = min(int(y), self.n_q - 1)
+        u = y - k
+        r0, r1 = self.hi[i], self.hi[min(i + 1, n)]
+        hi = (1 - w) * ((1 - u) * r0[k] + u * r0[k + 1]) + w * ((1 - u) * r1[k] + u * r1[k + 1])
+        r0, r1 = self.lo[i], self.lo[min(i + 1, n)]
+        lo = (1 - w) * ((1 - u) * r0[k] + u * r0[k + 1]) + w * ((1 - u) * r1[k] + u * r1[k + 1])
+        return hi, lo

@@ -10,6 +10,7 @@ speed is given (or left at the limit) and the finish is free.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,19 +69,23 @@ def _passes(
     ggv: GGVMap, ds: np.ndarray, kappa: np.ndarray, vlim: np.ndarray, v_start: float | None
 ) -> np.ndarray:
     n = len(kappa)
-    fwd = vlim.copy()
+    limits = ggv.table().limits
+    kappa = kappa.tolist()
+    ds = ds.tolist()
+    vlim = vlim.tolist()
+    fwd = list(vlim)
     if v_start is not None:
         fwd[0] = min(v_start, vlim[0])
     for k in range(n - 1):
-        hi, _ = ggv.ax_limits(fwd[k], fwd[k] ** 2 * kappa[k])
-        fwd[k + 1] = min(vlim[k + 1], np.sqrt(max(fwd[k] ** 2 + 2.0 * hi * ds[k], 0.0)))
-    bwd = vlim.copy()
+        hi, _ = limits(fwd[k], fwd[k] ** 2 * kappa[k])
+        fwd[k + 1] = min(vlim[k + 1], math.sqrt(max(fwd[k] ** 2 + 2.0 * hi * ds[k], 0.0)))
+    bwd = list(vlim)
     for k in range(n - 1, 0, -1):
         # Implicit in the unknown start speed, so that the segment's deceleration is one the
         # envelope allows at the point where the segment starts (as in the forward pass).
         def step(v: float, k: int = k) -> float:
-            _, lo = ggv.ax_limits(v, v**2 * kappa[k - 1])
-            return min(vlim[k - 1], np.sqrt(max(bwd[k] ** 2 - 2.0 * lo * ds[k - 1], 0.0)))
+            _, lo = limits(v, v**2 * kappa[k - 1])
+            return min(vlim[k - 1], math.sqrt(max(bwd[k] ** 2 - 2.0 * lo * ds[k - 1], 0.0)))
 
         v0, v1 = bwd[k], step(bwd[k])
         g0, g1 = v0 - v1, v1 - step(v1)
@@ -91,7 +96,7 @@ def _passes(
             g0, g1 = g1, v1 - step(v1)
         v = v1
         bwd[k - 1] = v
-    return np.minimum(fwd, bwd)
+    return np.minimum(np.asarray(fwd), np.asarray(bwd))
 
 
 def qss_lap(
