@@ -63,7 +63,10 @@ def gg_envelopes(results: list, path: Path) -> Path:
 
 def gg_diff_traces(results: list, path: Path) -> Path:
     """Locking torque T_lock and differential yaw moment N_diff along each envelope."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    active = [r for r in results if np.any(np.abs(_pressure(r)) > 0)]
+    rows = 3 if active else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 3.5 * rows), sharex=True)
+    a1, a2 = axes[0], axes[1]
     for i, res in enumerate(results):
         for env in res.envelopes:
             ok = env.converged
@@ -71,8 +74,14 @@ def gg_diff_traces(results: list, path: Path) -> Path:
             lbl = f"{res.name}, {env.speed:g} m/s"
             a1.plot(x[ok], env.outputs["T_lock"][ok], _STYLES[i % 4], label=lbl)
             a2.plot(x[ok], env.outputs["N_diff"][ok], _STYLES[i % 4], label=lbl)
+            if res in active:  # Figs 5.22-5.23: the optimal clutch pressure
+                p = np.asarray(env.outputs["diff_u"]).reshape(len(ok), -1)[:, 0]
+                axes[2].plot(x[ok], p[ok] / 1e5, _STYLES[i % 4], label=lbl)
+    if active:
+        axes[2].set_ylabel("clutch pressure [bar]")
+        axes[2].grid(True, alpha=0.3)
     polar = all(r.meta.get("form") == "polar" for r in results)
-    a2.set_xlabel(
+    axes[-1].set_xlabel(
         "direction θ around the envelope [deg] (0 = traction, 180 = braking)"
         if polar
         else "a_x [m/s²]"
@@ -84,6 +93,10 @@ def gg_diff_traces(results: list, path: Path) -> Path:
     a1.legend(fontsize=7, ncol=2)
     fig.suptitle("Differential locking torque and yaw moment along the envelope")
     return _save(fig, path)
+
+
+def _pressure(res) -> np.ndarray:
+    return np.concatenate([np.asarray(e.outputs["diff_u"]).ravel() for e in res.envelopes])
 
 
 def qss_lap(lap, track, path_speed: Path, path_map: Path, title: str = "") -> tuple[Path, Path]:
