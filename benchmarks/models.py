@@ -36,7 +36,8 @@ def main() -> None:
         p = ca.MX.sym("p", 1)
         xdot = f(x, u, a, p)[0]
         t0 = time.perf_counter()
-        jac = ca.Function("jac", [x, u, a, p], [ca.jacobian(xdot, ca.vertcat(x, u))]).expand()
+        jx = ca.jacobian(xdot, ca.vertcat(x, u))
+        jac = ca.Function("vehicle_jac", [x, u, a, p], [jx]).expand()
         t_jac = time.perf_counter() - t0
         x0 = np.r_[30.0, 0.5, 0.3, [100.0] * 4, np.asarray(diff.x0, dtype=float)]
         u0 = np.r_[0.02, 0.3, 0.0, np.zeros(f.size1_in(1) - 3)]
@@ -52,7 +53,9 @@ def main() -> None:
                 timeit(lambda j=jac, a=args: j(*a)),
             )
         )
+    t0 = time.perf_counter()
     tv = build_transient_vehicle(car, tyre)
+    t_tv = time.perf_counter() - t0
     g = tv.function
     xt = np.r_[30.0, 0.5, 0.3, [100.0] * 4, [2900.0] * 4, 0.0, 0.5, 0.02]
     ut = np.r_[0.02, 1000.0, 100.0]
@@ -60,14 +63,15 @@ def main() -> None:
     xs = ca.SX.sym("x", g.size1_in(0))
     us = ca.SX.sym("u", g.size1_in(1))
     t0 = time.perf_counter()
-    tj = ca.Function("tj", [xs, us], [ca.jacobian(g(xs, us, 0.01, 1.0)[0], ca.vertcat(xs, us))])
+    xdot_t = g(xs, us, 0.01, 1.0)[0]
+    tj = ca.Function("ch7_jac", [xs, us], [ca.jacobian(xdot_t, ca.vertcat(xs, us))])
     t_tj = time.perf_counter() - t0
     rows.append(
         (
             "transient ch7",
             g.size1_in(0),
             g.size1_in(1),
-            0.0,
+            t_tv,
             timeit(lambda: g(*targs)),
             t_tj,
             timeit(lambda: tj(xt, ut)),
@@ -83,6 +87,18 @@ def main() -> None:
             f"{name:32s} {nx:3d} {nu:3d} {tb * 1e3:9.1f} {tc * 1e6:8.1f} {tjb * 1e3:12.1f} "
             f"{tjc * 1e6:11.1f}"
         )
+    # Per-point cost without Python call overhead: the Function mapped over 1000 points.
+    n = 1000
+    fm = f.map(n)
+    X = np.tile(x0[:, None], (1, n))
+    U = np.tile(u0[:, None], (1, n))
+    A = np.tile(np.array([[1.0], [9.0]]), (1, n))
+    P = np.ones((1, n))
+    t_map = timeit(lambda: fm(X, U, A, P), repeat=3, number=10)
+    jm = jac.map(n)
+    t_jmap = timeit(lambda: jm(X, U, A, P), repeat=3, number=10)
+    print(f"inside map({n}): {t_map / n * 1e6:.2f} us per point (function), "
+          f"{t_jmap / n * 1e6:.2f} us per point (Jacobian)")
     print(f"peak RSS {peak_rss_mib():.0f} MiB")
 
 
