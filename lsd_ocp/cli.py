@@ -83,10 +83,41 @@ def diff_map(config: Path, output: Path | None) -> None:
     click.echo(f"wrote {png}")
 
 
-def _progress_factory(total: int, name: str):
+def _progress_factory(total: int | None, name: str):
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"gg {name}", unit="pt", disable=None, leave=False)
+    return tqdm(total=total, desc=name, unit="pt", disable=None, leave=False)
+
+
+def _gg_table(res) -> None:
+    click.echo(
+        f"\n{res.name} ({res.meta['diff']} differential), {res.meta['form']} form, "
+        f"{res.meta['n_z']} variables x {res.meta['n_g']} constraints per point"
+    )
+    click.echo(
+        f"  {'U [m/s]':>8} {'area [(m/s2)2]':>15} {'peak ay':>8} {'max ax':>8} "
+        f"{'min ax':>8} {'converged':>10}"
+    )
+    for row in res.summary():
+        click.echo(
+            f"  {row['speed']:8.1f} {row['area']:15.2f} {row['ay_peak']:8.3f} "
+            f"{row['ax_max']:8.3f} {row['ax_min']:8.3f} "
+            f"{row['converged']:>5d}/{row['points']:<4d}"
+        )
+
+
+def _grid_table(job) -> None:
+    click.echo(f"  feasibility grid ({job.name}):")
+    click.echo(
+        f"  {'U [m/s]':>8} {'points':>7} {'feasible':>9} {'Re(lambda) [1/s]':>20} "
+        f"{'f_ref [Hz]':>10} {'N_diff [N m]':>18}"
+    )
+    for r in job.summary():
+        click.echo(
+            f"  {r['speed']:8.1f} {r['points']:7d} {r['feasible']:9d} "
+            f"{r['eig_max_min']:9.2f}..{r['eig_max_max']:<9.2f} "
+            f"{r['bandwidth_ref_hz']:10.3f} {r['N_diff_min']:8.0f}..{r['N_diff_max']:<8.0f}"
+        )
 
 
 @main.command()
@@ -105,6 +136,19 @@ def _progress_factory(total: int, name: str):
     help="Speeds in m/s (default: the config's gg.speeds, 20-60 m/s).",
 )
 @click.option(
+    "--grid",
+    "grid",
+    default=None,
+    metavar="STEP",
+    help="Also solve the feasibility grid inside each envelope with this step in "
+    "m/s^2 (e.g. 0.2) and map N_diff, stability, agility and understeer (Ch. 6).",
+)
+@click.option(
+    "--phases",
+    is_flag=True,
+    help="Compare the configs at the braking, entry, apex and exit points (Tables 6.6-6.7).",
+)
+@click.option(
     "-o",
     "--output",
     type=click.Path(path_type=Path),
@@ -113,33 +157,52 @@ def _progress_factory(total: int, name: str):
 )
 @_report_errors
 def gg(
-    configs: tuple[Path, ...], diff: Path | None, speeds: str | None, output: Path | None
+    configs: tuple[Path, ...],
+    diff: Path | None,
+    speeds: str | None,
+    grid: str | None,
+    phases: bool,
+    output: Path | None,
 ) -> None:
     """QSS GG-V envelopes of one or more cars (thesis Chapter 5), solved by IPOPT."""
     from lsd_ocp.jobs import gg as job
 
+    sp = job.parse_speeds(speeds)
+    if phases:
+        from lsd_ocp.jobs.handling import run_phases
+
+        result = run_phases(list(configs), speeds=sp, output=output)
+        click.echo(result.text)
+        for path in result.files:
+            click.echo(f"wrote {path}")
+        return
+    if grid is not None:
+        from lsd_ocp.jobs.handling import check_grid_step, run_grid
+
+        check_grid_step(grid)
+        jobs = run_grid(
+            list(configs),
+            step=grid,
+            diff=diff,
+            speeds=sp,
+            output=output,
+            progress_factory=_progress_factory,
+        )
+        failed = 0
+        for gj in jobs:
+            _gg_table(gj.gg)
+            _grid_table(gj)
+            failed += gj.gg.n_failed
+            for path in gj.files + gj.pngs:
+                click.echo(f"wrote {path}")
+        if failed:
+            raise SolverError(f"{failed} GG point(s) did not converge; they are flagged")
+        return
     result = job.run(
-        list(configs),
-        diff=diff,
-        speeds=job.parse_speeds(speeds),
-        output=output,
-        progress_factory=_progress_factory,
+        list(configs), diff=diff, speeds=sp, output=output, progress_factory=_progress_factory
     )
     for res in result.results:
-        click.echo(
-            f"\n{res.name} ({res.meta['diff']} differential), {res.meta['form']} form, "
-            f"{res.meta['n_z']} variables x {res.meta['n_g']} constraints per point"
-        )
-        click.echo(
-            f"  {'U [m/s]':>8} {'area [(m/s2)2]':>15} {'peak ay':>8} {'max ax':>8} "
-            f"{'min ax':>8} {'converged':>10}"
-        )
-        for row in res.summary():
-            click.echo(
-                f"  {row['speed']:8.1f} {row['area']:15.2f} {row['ay_peak']:8.3f} "
-                f"{row['ax_max']:8.3f} {row['ax_min']:8.3f} "
-                f"{row['converged']:>5d}/{row['points']:<4d}"
-            )
+        _gg_table(res)
     for path in result.files + result.pngs:
         click.echo(f"wrote {path}")
     click.echo(f"wall time {result.wall_time:.2f} s")
@@ -148,6 +211,27 @@ def gg(
             f"{result.n_failed} GG point(s) did not converge; they are flagged "
             "in the result file ('converged' = false) and left out of areas"
         )
+
+
+@main.command()
+@click.argument("manoeuvre", type=click.Path(path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="HDF5 file (default: results/<manoeuvre>_sim.h5); PNGs go beside it.",
+)
+@_report_errors
+def sim(manoeuvre: Path, output: Path | None) -> None:
+    """Closed-loop time simulation of the 7-DOF model (preview-steer driver, Eq 4.47-4.50)."""
+    from lsd_ocp.jobs.handling import run_sim
+
+    result = run_sim(manoeuvre, output=output)
+    click.echo(result.table)
+    for path in result.files + result.pngs:
+        click.echo(f"wrote {path}")
+    click.echo(f"wall time {result.wall_time:.2f} s")
 
 
 @main.command()

@@ -11,6 +11,7 @@ from pydantic import Field
 from lsd_ocp.config._base import StrictModel
 from lsd_ocp.config.differential import DiffConfig
 from lsd_ocp.config.gg import GGSettings
+from lsd_ocp.config.handling import HandlingSettings
 from lsd_ocp.config.tyre import TyreConfig
 from lsd_ocp.config.vehicle import Aero, Brakes, Chassis, Drivetrain, Limits
 
@@ -29,3 +30,4 @@ class CarConfig(StrictModel):
     differential: DiffConfig
     limits: Limits = Field(default_factory=Limits)
     gg: GGSettings = Field(default_factory=GGSettings)
+    handling: HandlingSettings = Field(default_factory=HandlingSettings)

@@ -8,6 +8,7 @@ a unit suffix (``_rpm``, ``_deg``).
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from typing import Literal
 
 from pydantic import Field, model_validator
@@ -93,7 +94,7 @@ class TorqueCurve(StrictModel):
                 f"speed_rpm ({len(self.speed_rpm)}) and torque ({len(self.torque)}) "
                 "must have the same length"
             )
-        if any(b <= a for a, b in zip(self.speed_rpm, self.speed_rpm[1:], strict=False)):
+        if any(b <= a for a, b in pairwise(self.speed_rpm)):
             raise ValueError("speed_rpm must be strictly increasing")
         return self
 
@@ -149,9 +150,9 @@ class Gearbox(StrictModel):
                 f"shift_speeds needs len(ratios) - 1 = {len(self.ratios) - 1} entries, "
                 f"got {len(self.shift_speeds)}"
             )
-        if any(b >= a for a, b in zip(self.ratios, self.ratios[1:], strict=False)):
+        if any(b >= a for a, b in pairwise(self.ratios)):
             raise ValueError("ratios must decrease strictly from first to top gear")
-        if any(b <= a for a, b in zip(self.shift_speeds, self.shift_speeds[1:], strict=False)):
+        if any(b <= a for a, b in pairwise(self.shift_speeds)):
             raise ValueError("shift_speeds must be strictly increasing")
         return self
 

@@ -51,7 +51,7 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
     if hasattr(model, "describe") and callable(model.describe):
         last = prefix.rstrip(".").rsplit(".", 1)[-1] + "." if prefix else ""
         return [
-            (f"{prefix}{n[len(last):] if last and n.startswith(last) else n}", _fmt(v), u)
+            (f"{prefix}{n[len(last) :] if last and n.startswith(last) else n}", _fmt(v), u)
             for n, v, u in model.describe()
         ]
     rows: list[Row] = []

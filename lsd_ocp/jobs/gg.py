@@ -107,8 +107,11 @@ def to_result_file(res: GGResult, loaded: LoadedCar) -> results.ResultFile:
         pts[name] = V(arr, unit, dims)
     return results.ResultFile(
         kind="gg",
-        groups={"/": {"speeds": V(speeds, "m/s", ("speeds",))}, "envelope": env_group,
-                "points": pts},
+        groups={
+            "/": {"speeds": V(speeds, "m/s", ("speeds",))},
+            "envelope": env_group,
+            "points": pts,
+        },
         group_attrs={
             "envelope": {
                 "form": res.meta.get("form"),
@@ -155,8 +158,8 @@ def run(
         sp = speeds if speeds is not None else lc.car.gg.speeds
         total = len(sp) * lc.car.gg.points
         bar = progress_factory(total, name) if progress_factory else None
-        res = compute(lc, speeds, progress=(bar.update if bar else None))
-        if bar:
+        res = compute(lc, speeds, progress=(bar.update if bar is not None else None))
+        if bar is not None:
             bar.close()
         res.name = name
         job.results.append(res)

@@ -82,9 +82,9 @@ def run_qss(
     solver = GGSolver(vm, tyre, settings)
     bar = progress_factory(len(speeds) * settings.points, cfg.name) if progress_factory else None
     ggv = solver.compute(
-        speeds, lam=cfg.friction, name=car.name, progress=bar.update if bar else None
+        speeds, lam=cfg.friction, name=car.name, progress=bar.update if bar is not None else None
     )
-    if bar:
+    if bar is not None:
         bar.close()
     ggv.meta["diff"] = car.differential.type
     map_time = time.perf_counter() - t0

@@ -16,6 +16,7 @@ each grid row (constant ax, ay increasing), each row seeded from its neighbour r
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -124,6 +125,7 @@ class GridResult:
     outputs: dict[str, np.ndarray]
     iterations: np.ndarray
     solve_time: np.ndarray
+    z: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     edge_ax: np.ndarray = field(default_factory=lambda: np.zeros(0))
     edge_ay: np.ndarray = field(default_factory=lambda: np.zeros(0))
     lambda_mu: float = 1.0
@@ -160,6 +162,42 @@ class FeasibilitySolver:
         self.trim = self.problem.meta["trim"]
         self.wheelbase = vm.car.vehicle.l
         self.n_extra = int(self.problem.meta["n_extra"])
+        self._newton = self._build_newton(tol)
+        self.newton_solves = 0
+
+    def _build_newton(self, tol: float):
+        """For a square system (passive or exactly locked diff: as many equalities as unknowns)
+        a Newton rootfinder on the equalities, tried before IPOPT along the grid rows; its root
+        is accepted only if it also satisfies the bounds and the inequalities (then it is the
+        point IPOPT would find: the feasibility objective is zero).  None otherwise."""
+        pr = self.problem
+        eq = np.nonzero(pr.lbg == pr.ubg)[0]
+        if len(eq) != pr.n_z:
+            return None
+        g_eq = pr.g[eq.tolist()]
+        rf = ca.rootfinder("feas_newton", "newton", {"x": pr.z, "p": pr.p, "g": g_eq},
+                           {"abstol": 1e-10, "max_iter": 15, "error_on_fail": False,
+                            "expand": True})
+        g_all = ca.Function("feas_g", [pr.z, pr.p], [pr.g, g_eq])
+        return rf, g_all, tol
+
+    def _try_newton(self, z0: np.ndarray, p: np.ndarray) -> Solution | None:
+        if self._newton is None:
+            return None
+        rf, g_all, _ = self._newton
+        pr = self.problem
+        t0 = time.perf_counter()
+        z = np.asarray(rf(z0, p)).ravel()
+        g, geq = (np.asarray(v).ravel() for v in g_all(z, p))
+        dt = time.perf_counter() - t0
+        ok = (np.all(np.isfinite(z)) and np.max(np.abs(geq)) < 1e-8
+              and np.all(z >= pr.lbz - 1e-9) and np.all(z <= pr.ubz + 1e-9)
+              and np.all(g >= pr.lbg - 1e-8) and np.all(g <= pr.ubg + 1e-8))
+        if not ok:
+            return None
+        self.newton_solves += 1
+        return Solution(True, "Newton_Succeeded", 0, z, np.zeros(pr.n_z), np.zeros(pr.n_g), 0.0,
+                        dt)
 
     def guess(self, U: float, ax: float, ay: float) -> np.ndarray:
         """A cold start from the GG problem's plausible initial guess."""
@@ -180,7 +218,7 @@ class FeasibilitySolver:
         multipliers), then a cold guess.  Returns the first converged solution, else the first
         attempt."""
         p = np.array([U, ax, ay, lam], dtype=float)
-        tries = list(starts or []) + [self.guess(U, ax, ay)]
+        tries = [*list(starts or []), self.guess(U, ax, ay)]
         lo = self.problem.lbz if lbz is None else lbz
         hi = self.problem.ubz if ubz is None else ubz
         first: Solution | None = None
@@ -247,6 +285,7 @@ class FeasibilitySolver:
         X = np.full((nx, ny, n_x), np.nan)
         Uu = np.full((nx, ny, n_u), np.nan)
         A = np.full((nx, ny, 2), np.nan)
+        Z = np.full((nx, ny, self.problem.n_z), np.nan)
         iters = np.zeros((nx, ny), dtype=int)
         times = np.zeros((nx, ny))
         outs: dict[str, np.ndarray] = {}
@@ -265,7 +304,14 @@ class FeasibilitySolver:
                 nb = row_seed.get((neighbour, jj)) if i != i0 else None
                 if nb is not None:
                     starts.append(nb.z if prev is not None else nb)
-                sol = self.solve_point(U, ax_g[i], ay_g[jj], lam, starts)
+                sol = None
+                p_pt = np.array([U, ax_g[i], ay_g[jj], lam])
+                for st in starts[:1] + starts[2:]:
+                    sol = self._try_newton(st.z if isinstance(st, Solution) else st, p_pt)
+                    if sol is not None:
+                        break
+                if sol is None:
+                    sol = self.solve_point(U, ax_g[i], ay_g[jj], lam, starts)
                 iters[i, jj], times[i, jj] = sol.iterations, sol.solve_time
                 if progress is not None:
                     progress(1)
@@ -275,7 +321,7 @@ class FeasibilitySolver:
                 row_seed[(i, jj)] = sol
                 prev = sol
                 o, x, u, a = self.point_values(sol, U, ax_g[i], ay_g[jj], lam)
-                X[i, jj], Uu[i, jj], A[i, jj] = x, u, a
+                X[i, jj], Uu[i, jj], A[i, jj], Z[i, jj] = x, u, a, sol.z
                 for k, v in o.items():
                     if k not in outs:
                         outs[k] = np.full((nx, ny, *v.shape), np.nan)
@@ -294,6 +340,7 @@ class FeasibilitySolver:
             outputs=outs,
             iterations=iters,
             solve_time=times,
+            z=Z,
             edge_ax=edge_ax,
             edge_ay=edge_ay,
             lambda_mu=float(lam),

@@ -81,8 +81,8 @@ def linearise_points(
     A, B, _ = fm(x.T, u.T, a_lt.T, np.full((1, N), lam))
     n = fn.size1_out(0)
     nu = fn.size2_out(1)
-    A = np.asarray(A).reshape(n, N, n, order="F").transpose(1, 0, 2)
-    B = np.asarray(B).reshape(n, N, nu, order="F").transpose(1, 0, 2)
+    A = np.asarray(A).reshape(n, N, n).transpose(1, 0, 2)
+    B = np.asarray(B).reshape(n, N, nu).transpose(1, 0, 2)
     return A, B
 
 
@@ -111,7 +111,7 @@ def freq_response(A: np.ndarray, b: np.ndarray, c: np.ndarray, freqs: np.ndarray
     n = A.shape[-1]
     s = 2j * np.pi * np.asarray(freqs, dtype=float)
     M = s[None, :, None, None] * np.eye(n) - A[:, None]
-    rhs = np.broadcast_to(np.asarray(b, dtype=complex)[:, None, :, None], M.shape[:-1] + (1,))
+    rhs = np.broadcast_to(np.asarray(b, dtype=complex)[:, None, :, None], (*M.shape[:-1], 1))
     sol = np.linalg.solve(M, rhs)[..., 0]
     return sol @ np.asarray(c, dtype=float)
 

@@ -1,0 +1,119 @@
+"""PNG figures of the handling maps (contours like thesis Figs 6.2-6.23, Bode plots) and of the
+closed-loop simulation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import TwoSlopeNorm
+
+from lsd_ocp.plots import _save, plt
+
+#: (map name, colour-bar label, factor applied before plotting)
+PANELS = (
+    ("N_diff", "differential yaw moment N_diff [N m] (> 0 oversteer)", 1.0),
+    ("eig_max", "dominant eigenvalue Re(λ) [1/s]", 1.0),
+    ("yaw_bandwidth_norm", "normalised yaw-rate bandwidth [-]", 1.0),
+    ("understeer_angle", "understeer angle [deg] (> 0 understeer)", 180.0 / np.pi),
+)
+
+
+def _edge(ax, maps) -> None:
+    g = maps.grid
+    if g.edge_ay.size:
+        ax.plot(g.edge_ay, g.edge_ax, "k-", lw=1.5, label="envelope edge")
+
+
+def _contour(ax, maps, name: str, label: str, factor: float, fig) -> None:
+    g = maps.grid
+    Z = maps.maps[name] * factor
+    AY, AX = np.meshgrid(g.ay, g.ax)
+    ok = np.isfinite(Z)
+    if ok.sum() >= 4 and np.nanmax(Z) > np.nanmin(Z):
+        lo, hi = float(np.nanmin(Z)), float(np.nanmax(Z))
+        diverging = name in ("N_diff", "eig_max", "understeer_angle") and lo < 0 < hi
+        norm = TwoSlopeNorm(0.0, lo, hi) if diverging else None
+        cs = ax.contourf(AY, AX, np.ma.masked_invalid(Z), levels=14,
+                         cmap="RdBu_r" if diverging else "viridis", norm=norm)
+        ax.contour(AY, AX, np.ma.masked_invalid(Z), levels=[0.0] if diverging else [],
+                   colors="k", linewidths=0.8, linestyles="--")
+        fig.colorbar(cs, ax=ax, label=label.split(" (")[0])
+    elif ok.any():
+        sc = ax.scatter(AY[ok], AX[ok], c=Z[ok], s=12)
+        fig.colorbar(sc, ax=ax, label=label.split(" (")[0])
+    _edge(ax, maps)
+    ax.set_xlabel("lateral acceleration a_y [m/s²]")
+    ax.set_ylabel("longitudinal acceleration a_x [m/s²]")
+    ax.set_title(f"{label} at {g.speed:g} m/s", fontsize=9)
+    ax.grid(True, alpha=0.3)
+
+
+def handling_contours(maps, path: Path, title: str = "") -> Path:
+    """Four contour panels (N_diff, Re(λ), normalised bandwidth, understeer angle) at one
+    speed, with the envelope edge."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 10), constrained_layout=True)
+    for axp, (name, label, factor) in zip(axes.ravel(), PANELS, strict=True):
+        _contour(axp, maps, name, label, factor, fig)
+    fig.suptitle(f"{title} handling maps at {maps.speed:g} m/s (grid {maps.grid.step:g} m/s²)")
+    return _save(fig, path)
+
+
+def active_contours(maps, path: Path, title: str = "") -> Path:
+    """Pressure and yaw-moment contours of the handling-optimal active LSD (Figs 6.20-6.23)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    p_bar = {**maps.maps, "p_bar": maps.maps["diff_u"] / 1e5}
+    tmp = type(maps)(grid=maps.grid, maps=p_bar, bandwidth_ref=maps.bandwidth_ref)
+    _contour(axes[0], tmp, "p_bar", "clutch pressure [bar]", 1.0, fig)
+    _contour(axes[1], tmp, "N_diff", "differential yaw moment N_diff [N m]", 1.0, fig)
+    fig.suptitle(f"{title} handling-optimal active LSD at {maps.speed:g} m/s")
+    return _save(fig, path)
+
+
+def bode(points: list[dict], path: Path, freqs: np.ndarray) -> Path:
+    """Steer -> yaw-rate amplitude and phase at chosen points (Figs 6.14-6.15).
+
+    Each point dict holds ``label``, ``A``, ``B`` (linear system)."""
+    from lsd_ocp.qss.linear import freq_response
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for pt in points:
+        A, B = np.asarray(pt["A"])[None], np.asarray(pt["B"])[None]
+        c = np.zeros(A.shape[1])
+        c[1] = 1.0
+        H = freq_response(A, B[:, :, 0], c, freqs)[0]
+        a1.semilogx(freqs, np.abs(H), label=pt["label"])
+        a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(H))), label=pt["label"])
+    a1.set_ylabel("|r/δ| [1/s]")
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [Hz]")
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+    a1.legend(fontsize=7)
+    fig.suptitle("Steer → yaw-rate frequency response")
+    return _save(fig, path)
+
+
+def simulation(sim, path: Path, title: str = "") -> Path:
+    """Speed, accelerations, steer and the dominant eigenvalue of a closed-loop run."""
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    t = sim.t
+    axes[0].plot(t, sim.U, label="U")
+    axes[0].plot(t, sim.U_target, ":", label="target")
+    axes[0].set_ylabel("speed [m/s]")
+    axes[1].plot(t, sim.ax, label="a_x")
+    axes[1].plot(t, sim.ay, label="a_y")
+    axes[1].set_ylabel("accel. [m/s²]")
+    axes[2].plot(t, np.degrees(sim.delta), label="δ")
+    axes[2].plot(t, sim.u_tb, label="u_tb")
+    axes[2].set_ylabel("δ [deg], u_tb [-]")
+    axes[3].plot(sim.t_lin, sim.eig_max, ".-", ms=3, label="Re(λ) linearised run")
+    if getattr(sim, "eig_qss", None) is not None:
+        axes[3].plot(sim.t_check, sim.eig_qss, "o", label="QSS grid points")
+    axes[3].set_ylabel("Re(λ) [1/s]")
+    axes[3].set_xlabel("time [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7)
+    fig.suptitle(f"{title} closed-loop simulation")
+    return _save(fig, path)
