@@ -26,11 +26,11 @@ drivetrain:
   layout: rwd
   engine:
     inertia: 0.05                # kg m^2 (Table D.2)
-    # 2.0 l turbo touring-car engine, full-load torque (lsd-ocp default, ~216 kW peak
-    # to match the 215 kW of Table 7.1)
+    # 2.0 l turbo touring-car engine, full-load torque (lsd-ocp default): 430 Nm plateau,
+    # then a flat 215 kW (Table 7.1) from 5000 rpm to the rev limit
     torque_curve:
       speed_rpm: [1000, 2000, 3000, 4000, 5000, 6000, 7000, 7500]
-      torque:    [180,  290,  390,  430,  420,  345,  275,  240]
+      torque:    [180,  290,  390,  430,  411,  342,  293,  274]
     max_speed_rpm: 7500          # rev limit (lsd-ocp default)
   gearbox:                       # overall ratios incl. final drive (lsd-ocp default)
     ratios: [10.22, 7.63, 6.06, 4.97, 4.20, 3.64]

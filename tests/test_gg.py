@@ -30,9 +30,9 @@ def _solver(diff: str, points: int = 73) -> tuple[GGSolver, object]:
 
 @pytest.fixture(scope="module")
 def maps_20_60():
-    """Envelopes at 20 and 60 m/s for the open, locked and active differentials."""
+    """Envelopes at 20 and 60 m/s for the open, locked, plate and active differentials."""
     out = {}
-    for diff in ("open", "locked", "active"):
+    for diff in ("open", "locked", "plate", "active"):
         solver, _ = _solver(diff)
         out[diff] = solver.compute([20.0, 60.0], name=diff)
     return out
@@ -53,10 +53,12 @@ def test_table_5_2_trends(maps_20_60):
     gain60 = area["locked"][1] / area["open"][1] - 1.0
     assert gain60 > 0.10, gain60  # Table 5.2: +20.52 % at 60 m/s
     assert peak["open"][1] > peak["locked"][1]  # Sec 5.2: 13.67 vs 13.4 m/s^2 at 60 m/s
-    # Sec 5.2: peak lateral acceleration lies below the ax = 0 line (drag at the peak).
-    for res in maps_20_60.values():
-        for env in res.envelopes:
-            assert env.ax[int(np.argmax(env.ay))] < 0.0
+    # Sec 5.2 / Fig 5.2 (the plate LSD of Table 3.1): the peak lateral acceleration lies below
+    # the ax = 0 line, and positive acceleration capability falls with speed (drag, power).
+    plate = maps_20_60["plate"].envelopes
+    for env in plate:
+        assert env.ax[int(np.argmax(env.ay))] < 0.0
+    assert np.max(plate[1].ax) < np.max(plate[0].ax)
 
 
 def test_table_5_5_active_at_least_locked_at_least_open(maps_20_60):
