@@ -100,11 +100,11 @@ class TorqueCurve(StrictModel):
 
 
 def _default_torque_curve() -> TorqueCurve:
-    # Representative 2.0 l turbocharged touring-car engine; peak power ~216 kW at 6000 rpm to
-    # match the 215 kW of thesis Table 7.1 (docs/parameters.md).
+    # Representative 2.0 l turbocharged touring-car engine: a 430 Nm plateau, then a flat
+    # 215 kW (thesis Table 7.1) from 5000 rpm to the rev limit (docs/parameters.md).
     return TorqueCurve(
         speed_rpm=[1000, 2000, 3000, 4000, 5000, 6000, 7000, 7500],
-        torque=[180, 290, 390, 430, 420, 345, 275, 240],
+        torque=[180, 290, 390, 430, 411, 342, 293, 274],
     )
 
 
