@@ -129,14 +129,15 @@ def test_qss_speed_on_brands_hatch_stays_inside_the_map_and_orders_the_diffs():
     track = track_from_csv(ROOT / "tracks" / "data" / "BrandsHatch.csv", step=2.0)
     s, kappa = track.s[:-1], track.kappa[:-1]
     times = {}
-    for diff in ("open", "locked"):
+    for diff in ("open", "locked", "active"):
         solver, _ = _solver(diff, points=25)
         ggv = solver.compute([12.0, 25.0, 40.0, 55.0, 63.0]).ggv_map()
         lap = qss_lap(ggv, s, kappa, closed=True)
         times[diff] = lap.lap_time
         for k in range(0, len(s), 5):  # the QSS speed never exceeds what the map allows
             assert ggv.contains(lap.U[k], lap.ax[k], lap.ay[k], tol=0.15), (diff, k)
-    assert times["open"] > times["locked"]  # Table 5.4: open 121.78 s > locked 118.05 s
+    # Table 5.4: open 121.78 s > locked 118.05 s >= active 117.96 s
+    assert times["open"] > times["locked"] >= times["active"] - 1e-3
 
 
 def test_result_file_round_trip(tmp_path, maps_20_60):

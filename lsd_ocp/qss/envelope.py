@@ -10,6 +10,7 @@ Only converged points are used: an unconverged point is never interpolated as if
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,6 +54,7 @@ class GGVMap:
     ay: np.ndarray
     converged: np.ndarray
     _branches: list[Branches] = field(init=False, repr=False, compare=False)
+    _tables: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         speeds = np.asarray(self.speeds, dtype=float)
@@ -87,13 +89,15 @@ class GGVMap:
         return np.interp(speed, self.speeds, [b.ay_peak for b in self._branches])
 
     def ax_limits(self, speed: float, ay: float) -> tuple[float, float]:
-        """(max, min) ax at ``speed`` and lateral acceleration ``ay``."""
-        j0, j1, w = self._bracket(speed)
-        hi0, lo0 = self._branches[j0].ax_limits(ay)
-        if w == 0.0:
-            return float(hi0), float(lo0)
-        hi1, lo1 = self._branches[j1].ax_limits(ay)
-        return float((1 - w) * hi0 + w * hi1), float((1 - w) * lo0 + w * lo1)
+        """(max, min) ax at ``speed`` and lateral acceleration ``ay``.
+
+        Between two envelopes the limits are blended at the same *fraction* of each envelope's
+        lateral peak (``|ay| / ay_peak(speed)``), so the shape scales smoothly with speed; an
+        ``|ay|`` above the interpolated peak is clipped to it.  Every consumer (the QSS lap,
+        :meth:`contains`) uses the same tabulated form (:meth:`table`), so "inside the map"
+        means one thing.
+        """
+        return self.table().limits(speed, ay)
 
     def contains(self, speed: float, ax: float, ay: float, tol: float = 1e-6) -> bool:
         """Whether (ax, ay) is inside the (interpolated) envelope at ``speed``."""
@@ -103,26 +107,35 @@ class GGVMap:
         return lo - tol <= ax <= hi + tol
 
     def table(self, n_speed: int = 241, n_lat: int = 241) -> LimitTable:
-        """The limits tabulated on a regular (speed, ay / ay_peak) grid, for fast lookups."""
+        """The limits tabulated on a regular (speed, ay / ay_peak) grid, for fast lookups
+        (built once per map and cached)."""
+        key = (n_speed, n_lat)
+        if key in self._tables:
+            return self._tables[key]
         v = np.linspace(self.speeds[0], self.speeds[-1], n_speed)
-        q = np.linspace(0.0, 1.0, n_lat)
+        # Columns are dense near the lateral peak (q = 1 - (1 - t)^2 for uniform t), where the
+        # boundary is steepest in ax.
+        t = np.linspace(0.0, 1.0, n_lat)
+        q = 1.0 - (1.0 - t) ** 2
         ayp = self.ay_peak(v)
         hi = np.empty((n_speed, n_lat))
         lo = np.empty((n_speed, n_lat))
         for i, vi in enumerate(v):
             j0, j1, w = self._bracket(float(vi))
-            a = q * ayp[i]
-            h0, l0 = self._branches[j0].ax_limits(a)
-            h1, l1 = self._branches[j1].ax_limits(a)
+            b0, b1 = self._branches[j0], self._branches[j1]
+            h0, l0 = b0.ax_limits(q * b0.ay_peak)
+            h1, l1 = b1.ax_limits(q * b1.ay_peak)
             hi[i], lo[i] = (1 - w) * h0 + w * h1, (1 - w) * l0 + w * l1
-        return LimitTable(
+        table = LimitTable(
             float(v[0]),
-            float(v[1] - v[0]) if n_speed > 1 else 1.0,
+            float(v[1] - v[0]) if n_speed > 1 and v[-1] > v[0] else 1.0,
             ayp.tolist(),
             hi.tolist(),
             lo.tolist(),
             n_lat - 1,
         )
+        self._tables[key] = table
+        return table
 
     def area(self, j: int) -> float:
         """Area of the full (mirrored) envelope at ``speeds[j]`` ((m/s^2)^2), shoelace formula."""
@@ -142,8 +155,9 @@ def envelope_area(ax: np.ndarray, ay: np.ndarray) -> float:
 class LimitTable:
     """Envelope limits on a regular grid; :meth:`limits` is pure-Python bilinear lookup.
 
-    Rows are speeds ``v0 + i * dv``; columns are ``ay / ay_peak(v)`` from 0 to 1.  Speeds
-    outside the grid are clamped to it, and ``|ay|`` above the peak is clamped to the peak.
+    Rows are speeds ``v0 + i * dv``; columns are ``q = ay / ay_peak(v)`` from 0 to 1 at
+    ``q = 1 - (1 - t)^2`` for uniform ``t`` (dense near the peak).  Speeds outside the grid are
+    clamped to it, and ``|ay|`` above the peak is clamped to the peak.
     """
 
     v0: float
@@ -160,7 +174,8 @@ class LimitTable:
         i = min(max(int(x), 0), n - 1) if n > 0 else 0
         w = min(max(x - i, 0.0), 1.0) if n > 0 else 0.0
         ayp = (1 - w) * self.ay_peak[i] + w * self.ay_peak[min(i + 1, n)]
-        y = min(abs(ay) / ayp, 1.0) * self.n_q if ayp > 0 else 0.0
+        q = min(abs(ay) / ayp, 1.0) if ayp > 0 else 0.0
+        y = (1.0 - math.sqrt(1.0 - q)) * self.n_q
         k = min(int(y), self.n_q - 1)
         u = y - k
         r0, r1 = self.hi[i], self.hi[min(i + 1, n)]
