@@ -17,7 +17,9 @@ class SolverSettings(StrictModel):
     method: Literal["ipopt", "sqpmethod"] = Field(
         "ipopt", description="IPOPT (interior point) or CasADi's SQP with qpOASES"
     )
-    tol: PositiveFloat = Field(1e-8, description="convergence tolerance [-]")
+    tol: PositiveFloat = Field(
+        1e-7, description="convergence tolerance [-] (1e-7: fewest iterations, same areas)"
+    )
     max_iter: int = Field(300, ge=1, description="iteration limit per point")
     retries: int = Field(2, ge=0, description="retries of a failed point from converged neighbours")
 
