@@ -106,6 +106,7 @@ class GGSolver:
         s = settings.solver
         self.solver = Solver(self.problem, method=s.method, tol=s.tol, max_iter=s.max_iter)
         self.wheelbase = vm.car.vehicle.l
+        self._last_ab: tuple[Solution, Solution] | None = None  # points A and B, last speed
 
     @property
     def _multistart(self) -> bool:
@@ -172,10 +173,12 @@ class GGSolver:
         polar = self.settings.form == "polar"
         # Points A and B (Eq 5.4-5.6): the polar directions 0 and pi about ax = 0.
         seeds = prev_solutions or []
-        a_starts: list = ([seeds[0]] if seeds else []) + [self._guess(U, 0.0, 0.0, 5.0)]
-        b_starts: list = ([seeds[-1]] if seeds else []) + [self._guess(U, np.pi, 0.0, 12.0)]
-        sol_a = self.solve_point(U, 0.0, 0.0, lam, _cold(a_starts))
-        sol_b = self.solve_point(U, np.pi, 0.0, lam, _cold(b_starts))
+        prev_a, prev_b = self._last_ab if (seeds and self._last_ab) else (None, None)
+        a_starts: list = _seed(prev_a) + ([seeds[0].z] if seeds else [])
+        b_starts: list = _seed(prev_b) + ([seeds[-1].z] if seeds else [])
+        sol_a = self.solve_point(U, 0.0, 0.0, lam, [*a_starts, self._guess(U, 0.0, 0.0, 5.0)])
+        sol_b = self.solve_point(U, np.pi, 0.0, lam, [*b_starts, self._guess(U, np.pi, 0.0, 12.0)])
+        self._last_ab = (sol_a, sol_b)
         ax_a = float(self.problem.unpack(sol_a.z, self._p(U, 0.0, 0.0, lam))[0])
         ax_b = float(self.problem.unpack(sol_b.z, self._p(U, np.pi, 0.0, lam))[0])
         if not (sol_a.success and sol_b.success):
@@ -269,9 +272,9 @@ class GGSolver:
         )
 
 
-def _cold(starts: list) -> list:
-    """Starts for a point with no converged neighbour yet: primal only (no multipliers)."""
-    return [s.z if isinstance(s, Solution) else s for s in starts]
+def _seed(sol: Solution | None) -> list:
+    """Starts from the same point (A or B) at the previous speed: warm, then cold."""
+    return [sol, sol.z] if sol is not None and sol.success else []
 
 
 def _stack(values: list[np.ndarray]) -> np.ndarray:

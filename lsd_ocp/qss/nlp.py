@@ -110,14 +110,23 @@ class Solver:
     """Solvers for one :class:`Problem`, built once (a cold and a warm-started variant)."""
 
     def __init__(
-        self, problem: Problem, method: str = "ipopt", tol: float = 1e-8, max_iter: int = 300
+        self,
+        problem: Problem,
+        method: str = "ipopt",
+        tol: float = 1e-8,
+        max_iter: int = 300,
+        max_iter_warm: int = 20,
     ):
+        """``max_iter_warm`` caps a warm-started solve: one that needs more iterations than
+        that is better restarted from another start than continued."""
         self.problem = problem
         self.method = method
         nlp = {"x": problem.z, "p": problem.p, "f": problem.f, "g": problem.g}
         if method == "ipopt":
             self._cold = ca.nlpsol("qss_cold", "ipopt", nlp, _ipopt_options(tol, max_iter, False))
-            self._warm = ca.nlpsol("qss_warm", "ipopt", nlp, _ipopt_options(tol, max_iter, True))
+            self._warm = ca.nlpsol(
+                "qss_warm", "ipopt", nlp, _ipopt_options(tol, min(max_iter, max_iter_warm), True)
+            )
         elif method == "sqpmethod":
             self._cold = ca.nlpsol("qss_sqp", "sqpmethod", nlp, _sqp_options(tol, max_iter))
             self._warm = self._cold
