@@ -484,7 +484,7 @@ PLATE_OK = {"type": "plate", "ramp_angle_drive_deg": 30, "ramp_angle_coast_deg":
         ({"friction_faces": 0}, "friction_faces"),
         ({"friction_faces": -4}, "friction_faces"),
         ({"positive_preload": -10}, "positive_preload"),
-        ({"negative_preload_drive": {"torque": -5}}, "negative_preload_drive"),
+        ({"negative_preload_drive": {"torque": -5, "clicks": 3}}, "negative_preload_drive"),
         ({"negative_preload_coast": {"clicks": -1}}, "negative_preload_coast"),
         ({"transition_gain": -1}, "transition_gain"),
         ({"ramp_frictoin": 0.1}, "ramp_frictoin"),

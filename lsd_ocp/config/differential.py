@@ -168,8 +168,17 @@ class PositivePreload(_PreloadBase):
 
 
 class NegativePreload(_PreloadBase):
-    """Negative preload T_np of one ramp: a threshold torque [Nm] or clicks (Eq 3.50-3.51)."""
+    """Negative preload T_np of one ramp: a threshold torque [Nm] or clicks (Eq 3.50-3.51).
 
+    A negative ``torque`` is allowed (the fitted coast values of Tables 5.6 and 7.4 are -250,
+    -45 and -50 Nm): the ramp line ``nabla_r (T_d - T_np)`` is then shifted to smaller input
+    torques, so the ramp already carries ``nabla_r |T_np|`` of locking torque at zero input, as
+    if the ramps were pre-loaded towards each other.  Clicks stay non-negative.
+    """
+
+    torque: float | None = Field(
+        None, description="threshold input torque [Nm]; negative: the ramp engages before "
+        "the input torque does (Tables 5.6, 7.4)")
     spring_stiffness: float = Field(19.6e6, gt=0.0,
                                     description="negative-preload spring stiffness k_b [N/m]")
 

@@ -1,0 +1,233 @@
+"""The (input torque, locking torque) cloud of a ``gg`` or ``lap`` result (Sec 5.7.1, 7.3).
+
+* **gg** (active-LSD envelope, ``kind = gg``): ``points/T_in`` is already the input torque of the
+  models (engine torque x overall ratio on drive, minus the driven-axle brake torque on coast,
+  Eq 3.1-3.4); ``T_lock = |points/T_bias|``; ``dw`` from ``points/omega`` of the driven axle;
+  one speed bin per envelope speed; unconverged envelope points are left out.
+* **lap** (transient run, ``kind = lap`` with a ``lap/T_bias`` history): the input torque is the
+  driven axle's share of gamma_t, ``k_p(gamma_t) gamma_t`` for a rear-driven car (the same
+  input the passive OCP mode feeds the differential; k_p from the car's torque split), and
+  ``T_lock = |lap/T_bias|`` (the file's ``lap/T_lock`` is the half-size Chapter 7 value, not
+  used).  One bin.
+
+``T_lock`` is the full difference |T_left - T_right| throughout (docs/differential.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from lsd_ocp import results
+from lsd_ocp.errors import InputError
+from lsd_ocp.models.differential import LOCK_THRESHOLD
+
+__all__ = ["MIN_POINTS", "MIN_POINTS_PER_SIDE", "Cloud", "extract_cloud"]
+
+#: Fewest converged points a fit accepts (a few per fitted parameter).
+MIN_POINTS = 12
+#: Fewest points on each of the drive and coast sides.
+MIN_POINTS_PER_SIDE = 3
+#: Largest share of unconverged GG points accepted before the run counts as unconverged.
+MAX_FAILED_FRACTION = 0.5
+
+T_LOCK_CONVENTION = ("T_lock = |T_left - T_right| (full difference, thesis Ch. 3 and "
+                     "docs/differential.md); Sec 5.7.1 and Ch. 7 plot half of it")
+
+
+@dataclass
+class Cloud:
+    """Points of (input torque, locking torque) from one result file.
+
+    Attributes
+    ----------
+    T_in : numpy.ndarray
+        Signed input torque [Nm], > 0 drive, < 0 coast.
+    T_lock : numpy.ndarray
+        |T_left - T_right| [Nm].
+    dw : numpy.ndarray
+        omega_left - omega_right of the driven axle [rad/s].
+    speed : numpy.ndarray
+        Vehicle speed of each point [m/s].
+    bin : numpy.ndarray
+        Speed-bin index of each point (GG: the envelope speed; lap: 0).
+    bin_speeds : numpy.ndarray
+        Speed of each bin [m/s] (lap: the mean speed).
+    kind : str
+        ``gg`` or ``lap``.
+    attrs : dict
+        Root attributes of the source file (config_yaml, config_file, name, ...).
+    n_dropped : int
+        Unconverged points left out.
+    """
+
+    T_in: np.ndarray
+    T_lock: np.ndarray
+    dw: np.ndarray
+    speed: np.ndarray
+    bin: np.ndarray
+    bin_speeds: np.ndarray
+    kind: str
+    attrs: dict[str, Any] = field(default_factory=dict)
+    n_dropped: int = 0
+    source: Path | None = None
+    group_attrs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def locked(self) -> np.ndarray:
+        """Points with |dw| below the thesis lock threshold (0.1 rad/s)."""
+        return np.abs(self.dw) < LOCK_THRESHOLD
+
+    @property
+    def n(self) -> int:
+        return int(self.T_in.size)
+
+    def subset(self, mask: np.ndarray) -> Cloud:
+        """The points selected by ``mask``."""
+        return Cloud(self.T_in[mask], self.T_lock[mask], self.dw[mask], self.speed[mask],
+                     self.bin[mask], self.bin_speeds, self.kind, self.attrs, self.n_dropped,
+                     self.source, self.group_attrs)
+
+
+def _config(attrs: dict[str, Any]) -> dict[str, Any]:
+    text = attrs.get("config_yaml")
+    if not isinstance(text, str) or not text.strip():
+        return {}
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _car_section(kind: str, cfg: dict[str, Any]) -> dict[str, Any]:
+    if kind == "lap" and isinstance(cfg.get("vehicle"), dict):
+        return cfg["vehicle"]
+    return cfg
+
+
+def _layout(car: dict[str, Any]) -> str:
+    dt = car.get("drivetrain")
+    layout = dt.get("layout", "rwd") if isinstance(dt, dict) else "rwd"
+    return str(layout)
+
+
+def check_points(cloud: Cloud, where: str, min_points: int = MIN_POINTS) -> None:
+    """Raise InputError when ``cloud`` has too few points in total or on either side."""
+    n_drive = int((cloud.T_in > 0).sum())
+    n_coast = int((cloud.T_in < 0).sum())
+    if cloud.n < min_points or min(n_drive, n_coast) < MIN_POINTS_PER_SIDE:
+        raise InputError(
+            f"{where}: too few points to fit a plate LSD: {cloud.n} converged "
+            f"({n_drive} drive, {n_coast} coast); need at least {min_points}, and "
+            f"{MIN_POINTS_PER_SIDE} on each side")
+
+
+def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
+    """Read a ``gg`` or ``lap`` result file and return its (T_in, T_lock) cloud.
+
+    Raises
+    ------
+    InputError
+        Not a readable result file, the wrong kind of result, an unconverged source run or too
+        few points.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    try:
+        rf = results.read(path)
+    except OSError as exc:
+        raise InputError(f"{path}: not an lsd-ocp result file (HDF5): {exc}") from None
+    if rf.kind == "gg":
+        cloud = _from_gg(rf, path)
+    elif rf.kind == "lap":
+        cloud = _from_lap(rf, path)
+    else:
+        raise InputError(
+            f"{path}: a {rf.kind or 'unknown'!r} result cannot be fitted; give the result of "
+            "'lsd-ocp gg' (an active-LSD envelope) or 'lsd-ocp lap --method transient'")
+    check_points(cloud, str(path), min_points)
+    return cloud
+
+
+def _need(group: dict[str, results.Var], names: tuple[str, ...], path: Path, what: str) -> None:
+    missing = [n for n in names if n not in group]
+    if missing:
+        raise InputError(f"{path}: {what} lacks {', '.join(missing)}")
+
+
+def _from_gg(rf: results.ResultFile, path: Path) -> Cloud:
+    pts = rf.groups.get("points", {})
+    env = rf.groups.get("envelope", {})
+    _need(pts, ("T_in", "T_bias", "omega"), path, "the gg file's group 'points'")
+    _need(env, ("converged",), path, "the gg file's group 'envelope'")
+    speeds = np.asarray(rf.groups.get("/", {}).get("speeds", pts.get("speeds")).data, float)
+    conv = np.asarray(env["converged"].data, bool)
+    if conv.size == 0 or (~conv).mean() > MAX_FAILED_FRACTION:
+        raise InputError(
+            f"{path}: the source run did not converge ({int((~conv).sum())} of {conv.size} "
+            "envelope points failed); re-run 'lsd-ocp gg' before fitting")
+    car = _car_section("gg", _config(rf.attrs))
+    i, j = (2, 3) if _layout(car) == "rwd" else (0, 1)
+    omega = np.asarray(pts["omega"].data, float)
+    dw = omega[..., i] - omega[..., j]
+    T_in = np.asarray(pts["T_in"].data, float)
+    T_lock = np.abs(np.asarray(pts["T_bias"].data, float))
+    sp = np.broadcast_to(speeds[:, None], T_in.shape)
+    b = np.broadcast_to(np.arange(speeds.size)[:, None], T_in.shape)
+    ok = conv & np.isfinite(T_in) & np.isfinite(T_lock)
+    return Cloud(T_in[ok], T_lock[ok], dw[ok], sp[ok].astype(float), b[ok].astype(int), speeds,
+                 "gg", dict(rf.attrs), int((~ok).sum()), path,
+                 dict(rf.group_attrs.get("envelope", {})))
+
+
+def _torque_split(car: dict[str, Any]) -> tuple[float, float]:
+    """(k_drive, k_brake), the rear shares of gamma_t on drive and braking (Sec 7.1.1)."""
+    from lsd_ocp.config.car import CarConfig
+
+    try:
+        cfg = CarConfig.model_validate(car)
+    except Exception:  # the defaults of the schema, when the stored config cannot be read
+        cfg = None
+    if cfg is None:
+        return 1.0, 0.35
+    lim = cfg.limits
+    k_brake = (lim.brake_split_rear if lim.brake_split_rear is not None
+               else 1.0 - cfg.brakes.front_bias)
+    return float(lim.drive_split_rear), float(k_brake)
+
+
+def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
+    from lsd_ocp.models.transient import torque_split
+
+    lap = rf.groups.get("lap", {})
+    attrs = rf.group_attrs.get("lap", {})
+    if "T_bias" not in lap:
+        raise InputError(
+            f"{path}: this lap result has no differential history (a QSS lap?); fit the result "
+            "of 'lsd-ocp lap --method transient --diff optimal'")
+    _need(lap, ("gamma_t", "dw", "speed"), path, "the lap file's group 'lap'")
+    if not bool(attrs.get("converged", False)):
+        raise InputError(
+            f"{path}: the source run did not converge (IPOPT: "
+            f"{attrs.get('ipopt_status', 'unknown')}); re-run the lap before fitting")
+    car = _car_section("lap", _config(rf.attrs))
+    k_drive, k_brake = _torque_split(car)
+    gamma = np.asarray(lap["gamma_t"].data, float)
+    k_p = np.asarray(torque_split(gamma, k_drive, k_brake), float).ravel()
+    share = k_p if _layout(car) == "rwd" else 1.0 - k_p
+    T_in = share * gamma
+    T_lock = np.abs(np.asarray(lap["T_bias"].data, float))
+    dw = np.asarray(lap["dw"].data, float)
+    speed = np.asarray(lap["speed"].data, float)
+    ok = np.isfinite(T_in) & np.isfinite(T_lock)
+    mean_speed = float(speed[ok].mean()) if ok.any() else math.nan
+    return Cloud(T_in[ok], T_lock[ok], dw[ok], speed[ok], np.zeros(int(ok.sum()), int),
+                 np.array([mean_speed]), "lap", dict(rf.attrs), int((~ok).sum()), path,
+                 dict(attrs))

@@ -1,0 +1,400 @@
+"""``lsd-ocp fit-passive``: fit a passive plate LSD to an optimal torque-bias history (issue 6).
+
+Steps: extract the (T_in, T_lock) cloud of a ``gg`` or ``lap`` result
+(:mod:`lsd_ocp.fit.extract`), fit the plate LSD to all points (and, for GG input, to each speed
+bin, with the speed trend of the preloads; :mod:`lsd_ocp.fit.plate_fit`), then write the
+differential YAML (accepted as is by ``check``, ``gg --diff`` and ``lap --diff``), an HDF5 file
+(``kind = fit``) with the cloud, the fitted curves and the metrics, and a PNG.  ``verify=True``
+re-runs the source job with the fitted diff, the open diff and the locked axle.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from lsd_ocp import results
+from lsd_ocp.errors import InputError
+from lsd_ocp.fit.extract import T_LOCK_CONVENTION, Cloud, check_points, extract_cloud
+from lsd_ocp.fit.plate_fit import (
+    FIT_PARAMETERS,
+    PlateFit,
+    SpeedTrend,
+    fit_plate,
+    predict,
+    speed_trend,
+)
+from lsd_ocp.fit.plots import plot_fit
+
+__all__ = ["FitJob", "run_fit"]
+
+_PARAM_ROWS = (*FIT_PARAMETERS[:2], "friction_faces", *FIT_PARAMETERS[2:])
+
+
+@dataclass
+class FitJob:
+    """What one ``fit-passive`` run produced.
+
+    Attributes
+    ----------
+    table : str
+        The printed report.
+    files : list of Path
+        YAML, HDF5 and PNG written.
+    params : dict
+        Fitted values of the pooled fit, name -> value in display units (deg, Nm, 1).
+    metrics : dict
+        ``rmse`` [Nm], ``nmse`` [%], ``n_points``, ``wall_time`` [s] of the pooled fit.
+    verify : dict or None
+        See :func:`run_fit`.
+    fit : PlateFit
+        The pooled fit.
+    bin_fits : list of PlateFit
+        Per speed bin (GG input with more than one speed), else empty.
+    trend : dict
+        Speed trends of the preloads (name -> SpeedTrend), GG input only.
+    """
+
+    table: str
+    files: list[Path]
+    params: dict[str, float]
+    metrics: dict[str, float]
+    verify: dict[str, Any] | None
+    fit: PlateFit
+    bin_fits: list[PlateFit] = field(default_factory=list)
+    bin_speeds: list[float] = field(default_factory=list)
+    trend: dict[str, SpeedTrend] = field(default_factory=dict)
+    yaml_text: str = ""
+
+
+def _source_car(cloud: Cloud) -> dict[str, Any]:
+    data = yaml.safe_load(cloud.attrs.get("config_yaml") or "") or {}
+    if cloud.kind == "lap" and isinstance(data, dict):
+        data = data.get("vehicle", {})
+    return data if isinstance(data, dict) else {}
+
+
+def _base_config(cloud: Cloud) -> dict[str, Any]:
+    """Plate section supplying geometry and friction: the source's plate or active clutch."""
+    base: dict[str, Any] = {"type": "plate", "ramp_angle_drive_deg": 45.0,
+                            "ramp_angle_coast_deg": 45.0, "friction_faces": 12}
+    diff = _source_car(cloud).get("differential")
+    if isinstance(diff, dict):
+        if diff.get("type") == "vcp" and isinstance(diff.get("plate"), dict):
+            diff = diff["plate"]
+        if diff.get("type") == "plate":
+            base.update({k: v for k, v in diff.items() if k not in (
+                "negative_preload_drive", "negative_preload_coast", "positive_preload")})
+        elif diff.get("type") == "active":
+            for k in ("clutch_inner_radius_mm", "clutch_outer_radius_mm", "clutch_friction"):
+                if k in diff:
+                    base[k] = diff[k]
+    return base
+
+
+def _plate_yaml(fit: PlateFit, base: dict[str, Any]) -> dict[str, Any]:
+    v = fit.value
+    out = {k: val for k, val in base.items() if k not in (
+        "ramp_angle_drive_deg", "ramp_angle_coast_deg", "friction_faces", "preload_gradient",
+        "pinion_mate_geometry", "transition_gain")}
+    out.update({
+        "type": "plate",
+        "ramp_angle_drive_deg": round(v("ramp_angle_drive"), 2),
+        "ramp_angle_coast_deg": round(v("ramp_angle_coast"), 2),
+        "friction_faces": fit.friction_faces,
+        "positive_preload": round(v("preload_torque"), 1),
+        "preload_gradient": round(v("preload_gradient"), 4),
+        "negative_preload_drive": round(v("negative_preload_drive"), 1),
+        "negative_preload_coast": round(v("negative_preload_coast"), 1),
+        "transition_gain": round(v("transition_gain"), 4),
+    })
+    return out
+
+
+def _fit(cloud: Cloud, base_cfg: Any, **kw: Any) -> PlateFit:
+    return fit_plate(cloud.T_in, cloud.T_lock, cloud.dw, base=base_cfg.params(), **kw)
+
+
+def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds: list[float],
+               trend: dict[str, SpeedTrend], source: Path) -> str:
+    lines = [
+        f"passive plate LSD fitted to {source} ({cloud.kind}, {cloud.n} points: "
+        f"{int((cloud.T_in > 0).sum())} drive, {int((cloud.T_in < 0).sum())} coast, "
+        f"{int(cloud.locked.sum())} locked; {cloud.n_dropped} unconverged left out)",
+        f"locking torque: {T_LOCK_CONVENTION}",
+        "",
+    ]
+    head = f"{'parameter':<24}{'all points':>12}{'sens.':>10}{'std err':>10}  unit"
+    for sp in bin_speeds:
+        head += f"{f'{sp:g} m/s':>10}"
+    lines.append(head)
+    for n in _PARAM_ROWS:
+        val, unit = fit.values[n]
+        fitted = n in fit.fitted or n == "friction_faces"
+        sens = fit.sensitivity.get(n, math.nan)
+        err = fit.std_error.get(n, math.nan)
+        row = (f"{n:<24}{val:>12.2f}{sens:>10.3g}{err:>10.3g}  {unit}"
+               if fitted else f"{n:<24}{val:>12.3g}{'fixed':>10}{'':>10}  {unit}")
+        for bf in bin_fits:
+            row += f"{bf.values[n][0]:>10.1f}"
+        lines.append(row)
+    row = f"{'RMSE':<24}{fit.rmse:>12.1f}{'':>20}  Nm"
+    row2 = f"{'NMSE (Eq 3.47)':<24}{fit.nmse:>12.2f}{'':>20}  %"
+    for bf in bin_fits:
+        row += f"{bf.rmse:>10.1f}"
+        row2 += f"{bf.nmse:>10.2f}"
+    lines += [row, row2, ""]
+    lines.append("sensitivity: RMS of dT_lock/dp over the cloud [Nm per unit]; friction_faces: "
+                 "RMSE rise [Nm] at the nearest other count")
+    if not fit.faces_identifiable:
+        lines.append("friction faces: several counts fit equally well (the clutch friction "
+                     "does not depend on the clamp load); the largest was kept")
+    lines.append(f"thesis convention (half locking torque): T_pp = "
+                 f"{fit.value('preload_torque') / 2:.1f} Nm; negative preloads are input "
+                 "torques and need no conversion")
+    for n, tr in trend.items():
+        lines.append(f"speed trend of {n}: {tr.slope:+.2f} Nm per m/s "
+                     f"({', '.join(f'{v:.0f}' for v in tr.values)} Nm at "
+                     f"{', '.join(f'{s:g}' for s in tr.speeds)} m/s)")
+    return "\n".join(lines)
+
+
+def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
+            verify: bool = False) -> FitJob:
+    """Fit a passive plate LSD to the optimal bias of a ``gg`` or ``lap`` result.
+
+    Parameters
+    ----------
+    results_path : str or Path
+        HDF5 result of ``lsd-ocp gg`` (active diff) or ``lsd-ocp lap --method transient``.
+    output_yaml : str or Path, optional
+        Differential YAML to write (default ``<results stem>_fit.yaml`` beside the input); the
+        HDF5 (``*_fit.h5``) and PNG (``*_fit.png``) go beside it.
+    verify : bool
+        Re-run the source job with the fitted, open and locked differentials.  ``verify`` is
+        then a dict with ``metric`` (``gg_area`` [m^2/s^4] or ``lap_time`` [s]), ``optimal``,
+        ``passive``, ``open``, ``locked`` (per speed for GG), ``lost_vs_optimal`` and
+        ``vs_best_open_locked`` (passive minus the reference, in % of area for GG -- negative
+        is a loss -- and in s for laps -- positive is a loss).
+
+    Raises
+    ------
+    InputError
+        Wrong kind of result, unconverged source run, too few points.
+    """
+    from lsd_ocp.config.differential import PlateConfig
+
+    t0 = time.perf_counter()
+    src = Path(results_path)
+    cloud = extract_cloud(src)
+    base = _base_config(cloud)
+    try:
+        base_cfg = PlateConfig.model_validate(base)
+    except Exception:
+        base = {"type": "plate", "ramp_angle_drive_deg": 45.0, "ramp_angle_coast_deg": 45.0,
+                "friction_faces": 12}
+        base_cfg = PlateConfig.model_validate(base)
+    fit = _fit(cloud, base_cfg)
+    bin_fits: list[PlateFit] = []
+    bin_speeds: list[float] = []
+    trend: dict[str, SpeedTrend] = {}
+    if cloud.kind == "gg" and cloud.bin_speeds.size > 1:
+        for b, sp in enumerate(cloud.bin_speeds):
+            sub = cloud.subset(cloud.bin == b)
+            try:
+                check_points(sub, f"{src} at {sp:g} m/s")
+            except InputError:
+                continue
+            bin_fits.append(_fit(sub, base_cfg))
+            bin_speeds.append(float(sp))
+        if len(bin_fits) >= 2:
+            trend = speed_trend(bin_speeds, bin_fits)
+
+    yaml_path = (Path(output_yaml) if output_yaml is not None
+                 else src.with_name(f"{src.stem}_fit.yaml"))
+    stem = yaml_path.with_suffix("")
+    plate = _plate_yaml(fit, base)
+    PlateConfig.model_validate(plate)  # what we write must load as it is
+    header = (f"# Passive plate LSD fitted by 'lsd-ocp fit-passive' to {src.name} "
+              f"({cloud.kind}).\n# RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over "
+              f"{cloud.n} points. Torques are full left/right differences\n# (the thesis' "
+              "Sec 5.7.1 / Ch. 7 locking torques are half); a negative negative preload "
+              "means\n# the ramp already locks at zero input torque (docs/fit.md).\n")
+    text = header + yaml.safe_dump(plate, sort_keys=False)
+    yaml_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = yaml_path.with_name(f".{yaml_path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(yaml_path)
+
+    t_max = max(float(np.abs(cloud.T_in).max()) * 1.05, 100.0)
+    grid = np.linspace(-t_max, t_max, 401)
+    curves = {f"fit, all points (z_f = {fit.friction_faces})": (grid, predict(fit, grid))}
+    for sp, bf in zip(bin_speeds, bin_fits, strict=True):
+        curves[f"fit at {sp:g} m/s"] = (grid, predict(bf, grid))
+
+    check = None
+    if verify:
+        check = _verify(cloud, yaml_path)
+
+    V = results.Var
+    rows = list(_PARAM_ROWS)
+    par = {
+        "name": V(np.array(rows, dtype=object), "1", ("param",)),
+        "unit": V(np.array([fit.values[n][1] for n in rows], dtype=object), "1", ("param",)),
+        "value": V(np.array([fit.values[n][0] for n in rows]), "1", ("param",),
+                   "fitted value in the unit of 'unit' (deg, Nm, 1)"),
+        "sensitivity": V(np.array([fit.sensitivity.get(n, math.nan) for n in rows]), "1",
+                         ("param",), "RMS dT_lock/dp [Nm per unit]; faces: RMSE rise [Nm]"),
+        "std_error": V(np.array([fit.std_error.get(n, math.nan) for n in rows]), "1",
+                       ("param",), "one-sigma standard error [unit]"),
+        "fitted": V(np.array([n in fit.fitted or n == "friction_faces" for n in rows]), "1",
+                    ("param",)),
+    }
+    groups: dict[str, dict[str, results.Var]] = {
+        "cloud": {
+            "T_in": V(cloud.T_in, "N m", ("point",), "differential input torque, + drive"),
+            "T_lock": V(cloud.T_lock, "N m", ("point",), "|T_left - T_right| (full)"),
+            "dw": V(cloud.dw, "rad/s", ("point",), "omega_left - omega_right, driven axle"),
+            "speed": V(cloud.speed, "m/s", ("point",)),
+            "bin": V(cloud.bin, "1", ("point",), "speed bin index"),
+            "T_lock_fit": V(predict(fit, cloud.T_in, cloud.dw), "N m", ("point",),
+                            "fitted capacity at each point"),
+        },
+        "curve": {
+            "T_in": V(grid, "N m", ("T_in",)),
+            "T_lock": V(predict(fit, grid), "N m", ("T_in",),
+                        "fitted curve at the reference slip speed"),
+        },
+        "params": par,
+    }
+    gattrs: dict[str, dict[str, Any]] = {
+        "params": {"rmse": fit.rmse, "nmse": fit.nmse, "n_points": fit.n_points,
+                   "faces_identifiable": fit.faces_identifiable, "wall_time": fit.wall_time,
+                   "rmse_by_faces": str(fit.cost_by_faces)},
+        "cloud": {"T_lock_convention": T_LOCK_CONVENTION, "kind": cloud.kind},
+    }
+    if bin_fits:
+        groups["bins"] = {
+            "speed": V(np.array(bin_speeds), "m/s", ("speed",)),
+            "value": V(np.array([[bf.values[n][0] for n in rows] for bf in bin_fits]), "1",
+                       ("speed", "param"), "per-bin fitted values [unit of params/unit]"),
+            "rmse": V(np.array([bf.rmse for bf in bin_fits]), "N m", ("speed",)),
+            "nmse": V(np.array([bf.nmse for bf in bin_fits]), "%", ("speed",)),
+            "T_lock": V(np.array([predict(bf, grid) for bf in bin_fits]), "N m",
+                        ("speed", "T_in"), "per-bin fitted curves on curve/T_in"),
+        }
+        gattrs["bins"] = {f"trend_{n}": tr.slope for n, tr in trend.items()}
+        gattrs["bins"]["trend_units"] = "Nm per m/s"
+    attrs: dict[str, Any] = {"source": str(src), "source_kind": cloud.kind,
+                             "diff_yaml": text, "T_lock_convention": T_LOCK_CONVENTION,
+                             "config_yaml": cloud.attrs.get("config_yaml", ""),
+                             "name": cloud.attrs.get("name", "")}
+    if check is not None:
+        attrs["verify"] = yaml.safe_dump(check, sort_keys=False)
+    h5 = results.write(stem.with_name(f"{stem.name}.h5") if yaml_path.suffix != ".h5"
+                       else stem.with_name(f"{stem.name}_fit.h5"),
+                       results.ResultFile(kind="fit", groups=groups, group_attrs=gattrs,
+                                          attrs=attrs))
+    png = plot_fit(cloud, curves, stem.with_name(f"{stem.name}.png"),
+                   f"{cloud.attrs.get('name', src.stem)}: passive fit, RMSE {fit.rmse:.0f} Nm, "
+                   f"NMSE {fit.nmse:.1f} %")
+    table = _fmt_table(cloud, fit, bin_fits, bin_speeds, trend, src)
+    if check is not None:
+        table += "\n" + _fmt_verify(check)
+    metrics = {"rmse": fit.rmse, "nmse": fit.nmse, "n_points": float(fit.n_points),
+               "wall_time": time.perf_counter() - t0}
+    return FitJob(table=table, files=[yaml_path, h5, png],
+                  params={n: fit.values[n][0] for n in rows}, metrics=metrics, verify=check,
+                  fit=fit, bin_fits=bin_fits, bin_speeds=bin_speeds, trend=trend,
+                  yaml_text=text)
+
+
+# --------------------------------------------------------------------------------------------
+# --verify
+# --------------------------------------------------------------------------------------------
+def _verify(cloud: Cloud, fitted_yaml: Path) -> dict[str, Any]:
+    text = cloud.attrs.get("config_yaml")
+    if not isinstance(text, str) or not text.strip():
+        raise InputError(f"{cloud.source}: the file stores no config; cannot re-run it")
+    with tempfile.TemporaryDirectory(prefix="lsd_ocp_verify_") as tmp:
+        d = Path(tmp)
+        cfg = d / "source.yaml"
+        cfg.write_text(text)
+        diffs = {"passive": fitted_yaml}
+        for kind in ("open", "locked"):
+            p = d / f"{kind}.yaml"
+            p.write_text(yaml.safe_dump({"type": kind}))
+            diffs[kind] = p
+        if cloud.kind == "gg":
+            return _verify_gg(cloud, cfg, diffs)
+        return _verify_lap(cloud, cfg, diffs, d)
+
+
+def _verify_gg(cloud: Cloud, cfg: Path, diffs: dict[str, Path]) -> dict[str, Any]:
+    from lsd_ocp.jobs import gg as gg_job
+    from lsd_ocp.jobs.common import load_car
+
+    rf = results.read(cloud.source)
+    speeds = [float(s) for s in cloud.bin_speeds]
+    out: dict[str, Any] = {"metric": "gg_area", "units": "m^2/s^4", "speeds": speeds,
+                           "optimal": [float(a) for a in rf.groups["envelope"]["area"].data]}
+    for name, path in diffs.items():
+        res = gg_job.compute(load_car(cfg, path), speeds)
+        out[name] = [float(e.area) for e in res.envelopes]
+    opt = np.array(out["optimal"])
+    pas = np.array(out["passive"])
+    best = np.maximum(out["open"], out["locked"])
+    out["lost_vs_optimal"] = [float(v) for v in 100.0 * (pas - opt) / opt]
+    out["vs_best_open_locked"] = [float(v) for v in 100.0 * (pas - best) / best]
+    out["difference_units"] = "% of area (negative: smaller envelope)"
+    return out
+
+
+def _verify_lap(cloud: Cloud, cfg: Path, diffs: dict[str, Path], d: Path) -> dict[str, Any]:
+    from lsd_ocp.config.ocp import TransientSettings
+    from lsd_ocp.errors import SolverError
+    from lsd_ocp.jobs.lap_transient import run_transient
+
+    st_json = cloud.attrs.get("transient_settings")
+    settings = TransientSettings.model_validate_json(st_json) if st_json else None
+    friction = cloud.group_attrs.get("friction")
+    out: dict[str, Any] = {"metric": "lap_time", "units": "s",
+                           "optimal": float(cloud.group_attrs.get("lap_time", math.nan))}
+    for name, path in diffs.items():
+        arg: Any = path if name == "passive" else name
+        try:
+            job = run_transient(cfg, diff=arg, friction=friction, output=d / f"{name}.h5",
+                                settings=settings)
+            out[name] = float(job.lap_time)
+        except SolverError as exc:
+            out[name] = math.nan
+            out[f"{name}_error"] = str(exc)
+    best = min(out["open"], out["locked"])
+    out["lost_vs_optimal"] = out["passive"] - out["optimal"]
+    out["vs_best_open_locked"] = out["passive"] - best
+    out["difference_units"] = "s (positive: slower)"
+    return out
+
+
+def _fmt_verify(v: dict[str, Any]) -> str:
+    lines = ["", "verify (source job re-run with the fitted passive diff):"]
+    if v["metric"] == "gg_area":
+        lines.append(f"{'speed':>8}{'optimal':>10}{'passive':>10}{'open':>10}{'locked':>10}"
+                     f"{'vs opt %':>10}{'vs best %':>10}")
+        for k, sp in enumerate(v["speeds"]):
+            lines.append(f"{sp:>8g}" + "".join(f"{v[n][k]:>10.2f}" for n in (
+                "optimal", "passive", "open", "locked")) +
+                f"{v['lost_vs_optimal'][k]:>10.3f}{v['vs_best_open_locked'][k]:>10.3f}")
+    else:
+        lines.append("lap time [s]: " + ", ".join(
+            f"{n} {v[n]:.3f}" for n in ("optimal", "passive", "open", "locked")))
+        lines.append(f"passive - optimal: {v['lost_vs_optimal']:+.3f} s; passive - best of "
+                     f"open/locked: {v['vs_best_open_locked']:+.3f} s")
+    return "\n".join(lines)

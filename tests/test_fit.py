@@ -1,0 +1,183 @@
+"""Passive plate-LSD fit (issue 6): round trips on synthetic data, Eq 3.47, input checks, YAML."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from lsd_ocp import results
+from lsd_ocp.cli import main
+from lsd_ocp.config.differential import PlateConfig
+from lsd_ocp.errors import InputError
+from lsd_ocp.fit.extract import extract_cloud
+from lsd_ocp.fit.plate_fit import fit_plate, metrics, predict
+from lsd_ocp.jobs.fit import run_fit
+from lsd_ocp.models.plate import ClutchFriction, PlateParams, ramp_gradient
+
+TRUTH = dict(ramp_angle_drive=math.radians(40.0), ramp_angle_coast=math.radians(55.0),
+             friction_faces=12.0, preload_torque=80.0, negative_preload_drive=150.0,
+             negative_preload_coast=-60.0)
+
+
+def _cloud(friction: ClutchFriction, noise: float, seed: int = 1, n: int = 120):
+    truth = PlateParams(**TRUTH, friction=friction)
+    rng = np.random.default_rng(seed)
+    T = np.r_[rng.uniform(-1500.0, -5.0, n), rng.uniform(5.0, 2500.0, n)]
+    dw = rng.uniform(0.5, 10.0, T.size)
+    y = predict(truth, T, dw) + rng.normal(0.0, noise, T.size)
+    return truth, T, y, dw
+
+
+def _base(truth: PlateParams) -> PlateParams:
+    # the fit must not start from the truth
+    from dataclasses import replace
+    return replace(truth, ramp_angle_drive=0.8, ramp_angle_coast=0.8, preload_torque=0.0,
+                   negative_preload_drive=0.0, negative_preload_coast=0.0, friction_faces=4)
+
+
+def _assert_preloads(fit, truth):
+    assert fit.value("preload_torque") == pytest.approx(truth.preload_torque, rel=0.05)
+    for side in ("drive", "coast"):
+        n = f"negative_preload_{side}"
+        assert fit.value(n) == pytest.approx(getattr(truth, n), rel=0.05)
+
+
+def test_round_trip_recovers_angles_preloads_and_faces_with_load_dependent_friction():
+    # Eq 3.46 friction: mu_p depends on the clamp load per face, so z_f is identifiable.
+    # 1 Nm noise on locking torques of up to ~3 kNm.
+    truth, T, y, dw = _cloud(ClutchFriction(model="speed_load"), noise=1.0)
+    fit = fit_plate(T, y, dw, base=_base(truth))
+    assert fit.faces_identifiable
+    assert fit.friction_faces == 12
+    assert abs(fit.value("ramp_angle_drive") - 40.0) < 1.0
+    assert abs(fit.value("ramp_angle_coast") - 55.0) < 1.0
+    _assert_preloads(fit, truth)
+    assert fit.rmse < 1.5  # about the noise level
+
+
+def test_round_trip_with_speed_friction_recovers_gradients_and_preloads():
+    # Eq 3.44 friction: nabla_r = c z_f rho(theta) (Eq 3.43), z_f and theta trade exactly, so
+    # every count fits alike; the fit must say so and still recover the ramp gradients.
+    fr = ClutchFriction(model="speed")
+    truth, T, y, dw = _cloud(fr, noise=10.0)
+    fit = fit_plate(T, y, dw, base=_base(truth))
+    assert not fit.faces_identifiable
+    assert fit.friction_faces == 16  # the documented tie-break: the largest count
+    p = fit.params
+    for ang in ("drive", "coast"):
+        g_fit = ramp_gradient(getattr(p, f"ramp_angle_{ang}"), p.ramp_friction,
+                              p.ramp_contact_radius, 0.11, p.friction_faces,
+                              p.clutch_inner_radius, p.clutch_outer_radius)
+        g_true = ramp_gradient(TRUTH[f"ramp_angle_{ang}"], p.ramp_friction,
+                               p.ramp_contact_radius, 0.11, 12.0,
+                               p.clutch_inner_radius, p.clutch_outer_radius)
+        assert float(g_fit) == pytest.approx(float(g_true), rel=0.02)
+    _assert_preloads(fit, truth)
+    # with the count held at the truth the angles come back within 1 deg
+    fit12 = fit_plate(T, y, dw, base=_base(truth), friction_faces=(12,))
+    assert abs(fit12.value("ramp_angle_drive") - 40.0) < 1.0
+    assert abs(fit12.value("ramp_angle_coast") - 55.0) < 1.0
+
+
+def test_metrics_match_eq_3_47_closed_form():
+    y = np.array([1.0, 2.0, 3.0, 4.0])
+    m = np.array([1.5, 2.0, 2.0, 4.0])
+    out = metrics(y, m)
+    sse = 0.25 + 1.0
+    assert out["rmse"] == pytest.approx(math.sqrt(sse / 4))
+    assert out["nmse"] == pytest.approx(100.0 * sse / (4 * np.var(y)))
+    assert metrics(y, y)["nmse"] == 0.0
+
+
+def test_sensitivities_agree_with_finite_differences():
+    truth, T, y, dw = _cloud(ClutchFriction(model="speed"), noise=0.0, n=40)
+    fit = fit_plate(T, y, dw, base=_base(truth), friction_faces=(12,))
+    p0 = fit.params
+    from dataclasses import replace
+    h = 1e-3
+    for name in ("preload_torque", "negative_preload_drive"):
+        up = predict(replace(p0, **{name: getattr(p0, name) + h}), T, dw)
+        dn = predict(replace(p0, **{name: getattr(p0, name) - h}), T, dw)
+        fd = float(np.sqrt(np.mean(((up - dn) / (2 * h)) ** 2)))
+        assert fit.sensitivity[name] == pytest.approx(fd, rel=1e-3)
+
+
+# ---------------------------------------------------------------------------------------------
+# Result files: a synthetic 'gg' file with the layout of lsd_ocp/jobs/gg.py
+# ---------------------------------------------------------------------------------------------
+def _gg_file(path, *, converged=True, n=40, truth=None, kind="gg"):
+    truth = truth or PlateParams(**TRUTH)
+    rng = np.random.default_rng(3)
+    speeds = np.array([20.0, 60.0])
+    T = np.stack([np.r_[np.linspace(-1500, -20, n // 2), np.linspace(20, 2500, n // 2)]] * 2)
+    dw = rng.uniform(0.5, 5.0, T.shape)
+    omega = np.zeros((*T.shape, 4))
+    omega[..., 2] = 100.0 + dw
+    omega[..., 3] = 100.0
+    bias = -predict(truth, T.ravel(), dw.ravel()).reshape(T.shape) + rng.normal(0, 5, T.shape)
+    conv = np.full(T.shape, converged)
+    V = results.Var
+    car = yaml.safe_load((_root() / "configs" / "rwd_touring_car.yaml").read_text())
+    car.pop("differential", None)
+    rf = results.ResultFile(
+        kind=kind,
+        groups={"/": {"speeds": V(speeds, "m/s", ("speeds",))},
+                "envelope": {"converged": V(conv, "1", ("speeds", "point")),
+                             "area": V(np.array([400.0, 300.0]), "m^2/s^4", ("speeds",))},
+                "points": {"T_in": V(T, "N m", ("speeds", "point")),
+                           "T_bias": V(bias, "N m", ("speeds", "point")),
+                           "omega": V(omega, "rad/s", ("speeds", "point", "wheel"))}},
+        attrs={"config_yaml": yaml.safe_dump({**car, "differential": {"type": "active"}}),
+               "name": "synthetic"},
+    )
+    return results.write(path, rf)
+
+
+def _root():
+    from conftest import ROOT
+    return ROOT
+
+
+def test_run_fit_on_gg_file_writes_yaml_that_check_accepts(tmp_path):
+    src = _gg_file(tmp_path / "gg.h5")
+    job = run_fit(src, output_yaml=tmp_path / "fit.yaml")
+    assert [p.exists() for p in job.files] == [True, True, True]
+    assert len(job.bin_fits) == 2 and set(job.trend) >= {"negative_preload_drive"}
+    res = CliRunner().invoke(main, ["check", str(job.files[0])])
+    assert res.exit_code == 0, res.output
+    assert "valid differential config" in res.output
+    cfg = PlateConfig.model_validate(yaml.safe_load(job.files[0].read_text()))
+    assert cfg.negative_preload("coast") == pytest.approx(job.params["negative_preload_coast"],
+                                                          abs=0.1)
+    # the data came from TRUTH (5 Nm noise): the pooled fit's preloads come back
+    assert job.params["negative_preload_drive"] == pytest.approx(150.0, rel=0.05)
+    assert job.metrics["nmse"] < 1.0  # "excellent" by the Sec 3.3.1 guideline
+    back = results.read(job.files[1])
+    assert back.kind == "fit"
+    assert np.allclose(back.groups["cloud"]["T_in"].data, extract_cloud(src).T_in)
+    assert "full" in back.attrs["T_lock_convention"]
+
+
+def test_negative_negative_preload_is_a_valid_config():
+    # Tables 5.6 and 7.4 fit coast negative preloads of -250, -45 and -50 Nm
+    cfg = PlateConfig.model_validate({"type": "plate", "ramp_angle_drive_deg": 36,
+                                      "ramp_angle_coast_deg": 30, "friction_faces": 16,
+                                      "negative_preload_coast": -250})
+    p = cfg.params()
+    # at zero coast input the ramp already carries about nabla_r * 250 Nm
+    assert float(predict(p, [-1e-3])[0]) > 0.5 * float(p.gradients()[1]) * 250.0
+
+
+def test_bad_inputs_raise_input_errors(tmp_path):
+    with pytest.raises(InputError, match="cannot be fitted"):
+        run_fit(_gg_file(tmp_path / "dm.h5", kind="diff-map"))
+    with pytest.raises(InputError, match="did not converge"):
+        run_fit(_gg_file(tmp_path / "bad.h5", converged=False))
+    with pytest.raises(InputError, match="too few points"):
+        run_fit(_gg_file(tmp_path / "few.h5", n=4))  # 8 points in all
+    with pytest.raises(InputError, match="not found"):
+        run_fit(tmp_path / "missing.h5")
