@@ -297,5 +297,31 @@ def lap(
         )
 
 
+@main.command("fit-passive")
+@click.argument("results_file", metavar="RESULTS.h5", type=click.Path(path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Differential YAML to write (default: <results>_fit.yaml); HDF5 and PNG go beside it.",
+)
+@click.option(
+    "--verify",
+    is_flag=True,
+    help="Re-run the source job with the fitted diff and report what it loses "
+    "against the optimal diff and the best of open and locked.",
+)
+@_report_errors
+def fit_passive(results_file: Path, output: Path | None, verify: bool) -> None:
+    """Fit a passive plate LSD to the optimal bias history of a gg (active) or lap result."""
+    from lsd_ocp.jobs.fit import run_fit
+
+    result = run_fit(results_file, output_yaml=output, verify=verify)
+    click.echo(result.table)
+    for path in result.files:
+        click.echo(f"wrote {path}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()
