@@ -282,10 +282,9 @@ def run_phases(
     if not configs:
         raise InputError("--phases: give at least one car config")
     loaded = [load_car(c) for c in configs]
-    names = [
-        Path(c).stem if len(configs) > 1 else lc.car.name
-        for c, lc in zip(configs, loaded, strict=True)
-    ]
+    names = [lc.car.name for lc in loaded]
+    if len(set(names)) != len(names):  # same car, different files: name them by file
+        names = [Path(c).stem for c in configs]
     if len(set(names)) != len(names):
         names = [f"{n}_{i}" for i, n in enumerate(names)]
     rows = compute_phases(loaded, names, speeds)
