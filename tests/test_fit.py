@@ -66,7 +66,19 @@ def test_round_trip_with_speed_friction_recovers_gradients_and_preloads():
     truth, T, y, dw = _cloud(fr, noise=10.0)
     fit = fit_plate(T, y, dw, base=_base(truth))
     assert not fit.faces_identifiable
-    assert fit.friction_faces == 16  # the documented tie-break: the largest count
+    # the documented tie-break: the count whose ramp angles make nabla_r least sensitive to
+    # the angle, |d ln rho / d theta| = 2 / sin(2 (theta + atan mu_r)) with rho = cot(theta +
+    # atan mu_r) (Eq 3.43); for the same gradient rho scales as 12 / z_f
+    phi = math.atan(0.13)
+
+    def worst(z):
+        rho = [12.0 / z / math.tan(TRUTH[f"ramp_angle_{s}"] + phi) for s in ("drive", "coast")]
+        th = [math.atan(1.0 / r) for r in rho]  # theta + phi
+        if any(t - phi > math.radians(80.0) for t in th):
+            return math.inf
+        return max(2.0 / abs(math.sin(2.0 * t)) for t in th)
+
+    assert fit.friction_faces == min((4, 6, 8, 10, 12, 14, 16), key=worst)
     p = fit.params
     for ang in ("drive", "coast"):
         g_fit = ramp_gradient(getattr(p, f"ramp_angle_{ang}"), p.ramp_friction,
@@ -181,3 +193,141 @@ def test_bad_inputs_raise_input_errors(tmp_path):
         run_fit(_gg_file(tmp_path / "few.h5", n=4))  # 8 points in all
     with pytest.raises(InputError, match="not found"):
         run_fit(tmp_path / "missing.h5")
+
+
+# ---------------------------------------------------------------------------------------------
+# Locked points as lower bounds (censored least squares, docs/fit.md)
+# ---------------------------------------------------------------------------------------------
+def test_censored_residual_smooth_form_tends_to_the_piecewise_one():
+    import casadi as ca
+
+    from lsd_ocp.fit.plate_fit import EPS_CENSOR, censored_residual, censored_residual_exact
+
+    d = np.linspace(-300.0, 300.0, 601)
+    env = d - 40.0  # the need envelope lies 40 Nm above the point's own need
+    for w in (0.0, 0.03, 1.0):
+        exact = censored_residual_exact(d, env, w)
+        smooth = np.array([float(censored_residual(a, b, w)) for a, b in zip(d, env, strict=True)])
+        # smooth_min/max over-/under-estimate by at most eps/2 each (lsd_ocp/models/smooth.py)
+        assert np.max(np.abs(smooth - exact)) <= (1.0 + w) * EPS_CENSOR / 2 + 1e-12
+    # zero between the need and the envelope, full shortfall below, w * excess above
+    assert censored_residual_exact([-10.0, 20.0, 100.0], [-50.0, -20.0, 60.0], 0.1) == \
+        pytest.approx([-10.0, 0.0, 6.0])
+    x = ca.SX.sym("x")
+    assert float(ca.Function("r", [x], [censored_residual(x, x, 0.5)])(200.0)) == \
+        pytest.approx(100.0, abs=EPS_CENSOR)  # works on SX
+
+
+def test_need_envelope_is_the_running_maximum_per_side():
+    from lsd_ocp.fit.plate_fit import need_envelope
+
+    T = np.array([100.0, 300.0, 200.0, -50.0, -400.0, -100.0, 250.0])
+    need = np.array([50.0, 40.0, 80.0, 10.0, 5.0, 30.0, 999.0])
+    locked = np.array([True] * 6 + [False])
+    env = need_envelope(T, need, locked)
+    # drive by |T|: 100 (50), 200 (80), 300 (40 -> 80); coast: 50 (10), 100 (30), 400 (5 -> 30)
+    assert env[:6] == pytest.approx([50.0, 80.0, 80.0, 10.0, 30.0, 30.0])
+    assert math.isnan(env[6])  # slipping points have no envelope
+
+
+def _censored_cloud(seed: int = 5, n: int = 150, locked_share: float = 0.4):
+    """Truth plate; locked points report a random part (20-100 %) of the true capacity."""
+    truth = PlateParams(**{**TRUTH, "friction": ClutchFriction(model="speed")})
+    rng = np.random.default_rng(seed)
+    T = np.r_[rng.uniform(-1500.0, -5.0, n), rng.uniform(5.0, 2500.0, n)]
+    lk = rng.uniform(size=T.size) < locked_share
+    dw = np.where(lk, 0.01, rng.uniform(0.5, 10.0, T.size))
+    cap = predict(truth, T, dw)
+    y = np.where(lk, cap * rng.uniform(0.2, 1.0, T.size), cap + rng.normal(0.0, 2.0, T.size))
+    return truth, T, y, dw, lk, cap
+
+
+def test_censored_fit_recovers_the_truth_when_locked_points_carry_only_part_of_it():
+    # A locked clutch transmits only what the car needs (<= capacity): fitted as lower bounds
+    # the truth comes back; fitted as values (the first pass) it is biased low.
+    truth, T, y, dw, lk, _cap = _censored_cloud()
+    fit = fit_plate(T, y, dw, base=_base(truth), friction_faces=(12,))
+    assert fit.censored and fit.n_locked == int(lk.sum())
+    assert abs(fit.value("ramp_angle_drive") - 40.0) < 1.0
+    assert abs(fit.value("ramp_angle_coast") - 55.0) < 1.0
+    _assert_preloads(fit, truth)
+    assert fit.locked_met > 0.95
+    naive = fit_plate(T, y, dw, base=_base(truth), friction_faces=(12,), censor_locked=False)
+    slip = ~lk
+    rmse_naive = metrics(y[slip], predict(naive, T[slip], dw[slip]))["rmse"]
+    assert fit.rmse < 5.0 < rmse_naive  # noise 2 Nm
+
+
+def test_side_with_only_locked_points_gets_the_smallest_consistent_capacity():
+    # Coast side all locked: the needs bound the capacity from below only.  The regulariser
+    # must pick a curve that meets them and lies no higher above their envelope than the truth
+    # (which also meets them).
+    from lsd_ocp.fit.plate_fit import NEED_TOL, need_envelope
+
+    truth, T, y, dw, lk, _ = _censored_cloud(locked_share=0.0)
+    coast = T < 0
+    lk = coast.copy()
+    dw = np.where(lk, 0.01, dw)
+    cap = predict(truth, T, dw)
+    rng = np.random.default_rng(9)
+    y = np.where(lk, cap * rng.uniform(0.6, 1.0, T.size), y)
+    fit = fit_plate(T, y, dw, locked=lk, base=_base(truth), friction_faces=(12,))
+    v = predict(fit, T, dw)
+    assert np.mean(v[lk] >= y[lk] - NEED_TOL) > 0.95
+    env = need_envelope(T, y, lk)
+    excess_fit = np.sqrt(np.mean(np.maximum(v[lk] - env[lk], 0.0) ** 2))
+    excess_truth = np.sqrt(np.mean(np.maximum(cap[lk] - env[lk], 0.0) ** 2))
+    assert excess_fit <= excess_truth + 1.0
+    # the slipping drive side still comes back
+    assert abs(fit.value("ramp_angle_drive") - 40.0) < 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# A real source: an active-diff GG map of the shipped car (coarse: 25 points, 20 and 60 m/s)
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def gg_active_fit(tmp_path_factory):
+    from lsd_ocp.jobs import gg as gg_job
+
+    d = tmp_path_factory.mktemp("gg_active")
+    root = _root() / "configs"
+    car = yaml.safe_load((root / "rwd_touring_car.yaml").read_text())
+    car["tyre"] = str(root / "tyres" / "racing_slick.yaml")
+    car["differential"] = str(root / "diffs" / "active.yaml")
+    car["gg"] = {"points": 25}
+    cfg = d / "car.yaml"
+    cfg.write_text(yaml.safe_dump(car))
+    job = gg_job.run([cfg], diff=root / "diffs" / "active.yaml", speeds=[20.0, 60.0],
+                     output=d / "active.h5")
+    assert job.n_failed == 0
+    return run_fit(job.files[0], output_yaml=d / "fit.yaml", verify=True)
+
+
+def test_fit_to_active_gg_has_positive_drive_negative_preload(gg_active_fit):
+    # Tables 5.6 and 7.4: fitted to an optimal/active LSD, the drive negative preload is
+    # positive (245-270 Nm in the thesis): the optimum opens the diff at small drive torque.
+    job = gg_active_fit
+    assert job.fit.censored and job.fit.n_locked > 0
+    assert job.params["negative_preload_drive"] > 0.0
+    assert all(bf.value("negative_preload_drive") > 0.0 for bf in job.bin_fits)
+
+
+def test_verify_orders_passive_between_optimal_and_the_worse_of_open_and_locked(gg_active_fit):
+    # Issue 6 / Sec 7.3: a passive diff is a special case of the active one, so its envelope is
+    # no larger (0.5 % for the IPOPT tolerance), and the fit should do no worse than the worse
+    # of open and locked.
+    v = gg_active_fit.verify
+    assert v["metric"] == "gg_area"
+    for k in range(len(v["speeds"])):
+        assert v["passive"][k] <= v["optimal"][k] * 1.005
+        assert v["passive"][k] >= min(v["open"][k], v["locked"][k]) * 0.995
+
+
+def test_fit_to_active_gg_writes_yaml_that_check_accepts(gg_active_fit):
+    yaml_path = gg_active_fit.files[0]
+    res = CliRunner().invoke(main, ["check", str(yaml_path)])
+    assert res.exit_code == 0, res.output
+    back = results.read(gg_active_fit.files[1])
+    # the HDF5 marks the locked points, and they are the |dw| < 0.1 rad/s points of the cloud
+    assert np.array_equal(back.groups["cloud"]["locked"].data.astype(bool),
+                          np.abs(back.groups["cloud"]["dw"].data) < 0.1)

@@ -19,6 +19,17 @@ indistinguishable and keeps the largest (:data:`FACE_TIE_RTOL`): for a given gra
 the steepest ramps, i.e. the lowest clamp load per Nm of capacity (Tables 5.6, 7.4 and 7.5 all
 report 16 faces).  With the ``speed_load`` friction (Eq 3.46) the clamp load per face, hence
 mu_p, depends on z_f and the count is identified by the data.
+
+Locked points (censored least squares).  Where the optimal clutch held the axle locked
+(|dw| < 0.1 rad/s) its bias is only the torque the car needed: any passive capacity at or
+above it gives the same car, so the need is a lower bound on T_cap, not a value.  Slipping
+points enter with the residual ``T_cap - T_lock``; locked points with the one-sided residual
+``min(0, d) + w max(0, d)``, ``d = T_cap - T_lock``: a shortfall counts in full, an excess only
+with the small weight ``w`` (:data:`LOCKED_EXCESS_WEIGHT`), which selects the smallest capacity
+that meets the needs where a side has only locked points (an asymmetric least squares).  The
+kink at d = 0 is smoothed with :data:`EPS_CENSOR` (:func:`censored_residual`); the exact form
+is :func:`censored_residual_exact`.  RMSE and NMSE are then reported over the slipping points,
+with the share of locked needs the fitted capacity meets.
 """
 
 from __future__ import annotations
@@ -32,6 +43,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
+from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.models.plate import (
     PLATE_PARAM_NAMES,
     PlateParams,
@@ -39,16 +51,23 @@ from lsd_ocp.models.plate import (
     ramp_force_ratio,
     ramp_gradient,
 )
+from lsd_ocp.models.smooth import smooth_max, smooth_min
 
 __all__ = [
     "ALLOWED_FACES",
     "BOUNDS",
+    "EPS_CENSOR",
     "FACE_TIE_RTOL",
     "FIT_PARAMETERS",
+    "LOCKED_EXCESS_WEIGHT",
+    "NEED_TOL",
     "PlateFit",
     "SpeedTrend",
+    "censored_residual",
+    "censored_residual_exact",
     "fit_plate",
     "metrics",
+    "need_envelope",
     "predict",
     "speed_trend",
 ]
@@ -66,20 +85,31 @@ FIT_PARAMETERS = (
     "transition_gain",
 )
 #: Default bounds (SI).  Ramp angles 20-80 deg (below the 82.6 deg self-locking angle of
-#: mu_r = 0.13; the thesis fits 29-47 deg); T_pp 0-1000 Nm; T_np -1000..2000 Nm (Tables 5.6
-#: and 7.4 fit -275..270 Nm); nabla_pp 0-0.5 (must stay < 1, Eq 3.5); T_pg 0.1-5 (Table 3.1:
-#: 1.5).
+#: mu_r = 0.13; the thesis fits 29-47 deg); T_pp 0-1000 Nm; T_np +-2000 Nm (Tables 5.6 and 7.4
+#: fit -275..270 Nm; the coast side of active-GG clouds asks for about -1300 Nm, docs/fit.md);
+#: nabla_pp 0-0.5 (must stay < 1, Eq 3.5); T_pg 0.1-5 (Table 3.1: 1.5).
 BOUNDS: dict[str, tuple[float, float]] = {
     "ramp_angle_drive": (math.radians(20.0), math.radians(80.0)),
     "ramp_angle_coast": (math.radians(20.0), math.radians(80.0)),
     "preload_torque": (0.0, 1000.0),
-    "negative_preload_drive": (-1000.0, 2000.0),
-    "negative_preload_coast": (-1000.0, 2000.0),
+    "negative_preload_drive": (-2000.0, 2000.0),
+    "negative_preload_coast": (-2000.0, 2000.0),
     "preload_gradient": (0.0, 0.5),
     "transition_gain": (0.1, 5.0),
 }
 #: Relative cost difference below which two face counts are taken as indistinguishable.
 FACE_TIE_RTOL = 1e-4
+#: Smoothing width of the one-sided residual of locked points at d = T_cap - T_need = 0 [Nm]
+#: (error <= EPS_CENSOR / 2; far below the 10-100 Nm residuals of real clouds).
+EPS_CENSOR = 1.0
+#: Weight w of an excess capacity over a locked point's need, relative to a shortfall (1) and
+#: to a slipping residual (1): an excess of 100 Nm costs as much as a 10 Nm miss elsewhere, so
+#: it only decides what the needs and the slipping points leave free (docs/fit.md).
+LOCKED_EXCESS_WEIGHT = 0.03
+#: Ramp gradient nabla_r of the generic start points [1] (the slope of typical clouds).
+START_GRADIENT = 0.5
+#: A locked need counts as met when the fitted capacity is at least ``need - NEED_TOL`` [Nm].
+NEED_TOL = 5.0
 #: Display units of the fit parameters (value in SI times the factor).
 _DISPLAY = {
     "ramp_angle_drive": ("deg", 180.0 / math.pi),
@@ -103,11 +133,91 @@ def metrics(y_ref: np.ndarray, y_model: np.ndarray) -> dict[str, float]:
     y_ref = np.asarray(y_ref, float)
     r = y_ref - np.asarray(y_model, float)
     n = r.size
-    var = float(np.var(y_ref))
+    var = float(np.var(y_ref)) if n else 0.0
     sse = float(r @ r)
     return {
         "rmse": math.sqrt(sse / n) if n else math.nan,
         "nmse": 100.0 * sse / (n * var) if n and var > 0 else math.nan,
+    }
+
+
+def censored_residual(d_need: Any, d_env: Any, w: Any, eps: float = EPS_CENSOR) -> Any:
+    """One-sided residual of a locked point, smooth: ``min(0, d_need) + w max(0, d_env)`` [Nm].
+
+    Parameters
+    ----------
+    d_need : SX, MX or float
+        Capacity minus the point's need, ``T_cap - T_lock`` [Nm]: a shortfall counts in full.
+    d_env : SX, MX or float
+        Capacity minus the need envelope at the point, ``T_cap - T_env`` [Nm] (``T_env >=
+        T_lock``, the largest need at this or a smaller input torque on the same side): an
+        excess over it counts with weight ``w``.
+    w : SX, MX or float
+        Weight of an excess relative to a shortfall [1], 0 <= w <= 1.
+    eps : float
+        Smoothing width of the kinks [Nm]; the error is at most ``(1 + w) eps / 2``.
+
+    Returns
+    -------
+    SX, MX or float
+        The residual [Nm]: ``d_need`` below the need, 0 between the need and the envelope,
+        ``w d_env`` above the envelope.
+    """
+    return smooth_min(d_need, 0.0, eps) + w * smooth_max(d_env, 0.0, eps)
+
+
+def censored_residual_exact(d_need: Any, d_env: Any, w: float) -> np.ndarray:
+    """Piecewise form of :func:`censored_residual`: ``min(0, d_need) + w max(0, d_env)``."""
+    return (np.minimum(np.asarray(d_need, float), 0.0)
+            + w * np.maximum(np.asarray(d_env, float), 0.0))
+
+
+def need_envelope(T_in: Any, need: Any, locked: Any) -> np.ndarray:
+    """Monotone envelope of the locked needs on each side [Nm].
+
+    For a locked point, the largest need of a locked point on the same side (drive T_in >= 0,
+    coast T_in < 0) at the same or a smaller |T_in|: a plate capacity rises with |T_in|
+    (Eq 3.5-3.12), so no passive curve meeting the needs lies below it.  NaN at slipping
+    points.
+    """
+    T_in = np.asarray(T_in, float)
+    y = np.asarray(need, float)
+    lk = np.asarray(locked, bool)
+    env = np.full(T_in.shape, math.nan)
+    for m in (lk & (T_in >= 0.0), lk & (T_in < 0.0)):
+        i = np.flatnonzero(m)
+        if i.size:
+            o = i[np.argsort(np.abs(T_in[i]), kind="stable")]
+            env[o] = np.maximum.accumulate(y[o])
+    return env
+
+
+def censored_metrics(y: Any, y_model: Any, locked: Any) -> dict[str, float]:
+    """Fit quality of a censored fit: Eq 3.47 over the slipping points, needs met when locked.
+
+    Returns
+    -------
+    dict
+        ``rmse`` [Nm] and ``nmse`` [%] over the slipping points; ``rmse_all``, ``nmse_all``
+        with every point taken as a value; ``locked_met`` the share of locked points whose
+        need the capacity meets (within :data:`NEED_TOL`) [1]; ``locked_shortfall`` the RMS of
+        ``min(0, T_cap - need)`` over them [Nm]; ``n_slipping``, ``n_locked``.
+    """
+    y = np.asarray(y, float)
+    v = np.asarray(y_model, float)
+    lk = np.asarray(locked, bool)
+    m = metrics(y[~lk], v[~lk])
+    m_all = metrics(y, v)
+    short = np.minimum(v[lk] - y[lk], 0.0)
+    return {
+        "rmse": m["rmse"],
+        "nmse": m["nmse"],
+        "rmse_all": m_all["rmse"],
+        "nmse_all": m_all["nmse"],
+        "locked_met": float(np.mean(v[lk] >= y[lk] - NEED_TOL)) if lk.any() else math.nan,
+        "locked_shortfall": float(np.sqrt(np.mean(short**2))) if lk.any() else math.nan,
+        "n_slipping": float((~lk).sum()),
+        "n_locked": float(lk.sum()),
     }
 
 
@@ -125,13 +235,15 @@ class PlateFit:
         name -> (value, unit) in display units (deg, Nm, 1), ``friction_faces`` included.
     sensitivity : dict
         name -> RMS over the cloud of dT_lock/dp [Nm per display unit]; for
-        ``friction_faces`` the RMSE rise [Nm] when the count moves by one step (2 faces).
+        ``friction_faces`` the rise of the residual RMS [Nm] when the count moves by one step
+        (2 faces).
     std_error : dict
         name -> one-sigma standard error [display unit] from ``s^2 (J^T J)^-1``.
     rmse, nmse : float
-        Eq 3.47 metrics over all points [Nm], [%].
+        Eq 3.47 metrics [Nm], [%] over the points fitted as values: the slipping points of a
+        censored fit, else all points.
     cost_by_faces : dict
-        face count -> RMSE of the best fit with that count [Nm].
+        face count -> RMS of the fit residuals of the best fit with that count [Nm].
     faces_identifiable : bool
         False when several counts fit equally well (see the module docstring).
     n_points : int
@@ -139,6 +251,17 @@ class PlateFit:
     message : str
     wall_time : float
         [s]
+    censored : bool
+        Whether locked points were fitted as lower bounds (module docstring).
+    n_locked : int
+        Points with |dw| below the lock threshold (or flagged by the caller).
+    locked_met : float
+        Share of the locked points whose need the fitted capacity meets within
+        :data:`NEED_TOL` [1] (NaN without locked points).
+    locked_shortfall : float
+        RMS of ``min(0, T_cap - need)`` over the locked points [Nm].
+    rmse_all, nmse_all : float
+        Eq 3.47 with every point taken as a value (the uncensored reading) [Nm], [%].
     """
 
     params: PlateParams
@@ -154,6 +277,12 @@ class PlateFit:
     success: bool
     message: str
     wall_time: float = 0.0
+    censored: bool = False
+    n_locked: int = 0
+    locked_met: float = math.nan
+    locked_shortfall: float = math.nan
+    rmse_all: float = math.nan
+    nmse_all: float = math.nan
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -161,32 +290,55 @@ class PlateFit:
         """Fitted friction-face count."""
         return round(float(self.params.friction_faces))
 
+    @property
+    def n_slipping(self) -> int:
+        """Points fitted as values (all points of an uncensored fit)."""
+        return self.n_points - self.n_locked if self.censored else self.n_points
+
     def value(self, name: str) -> float:
         """A fitted value in display units (deg, Nm, 1)."""
         return self.values[name][0]
 
 
 class _Model:
-    """T_cap(T_in, dw; p) and its Jacobian over the points, built once per friction law."""
+    """Capacity, fit residuals and their exact Jacobians over the points, one per friction law.
+
+    ``plate_fit_residual(T_in, dw, T_lock, T_env, locked, w, p) -> (T_cap, r, dT_cap_dp,
+    dr_dp)``: ``r = T_cap - T_lock`` where ``locked = 0``, :func:`censored_residual` of
+    ``T_cap - T_lock`` and ``T_cap - T_env`` where ``locked = 1`` (torques in Nm, dw in rad/s,
+    p in the SI order of ``PLATE_PARAM_NAMES``).
+    """
 
     def __init__(self, base: PlateParams) -> None:
         f = plate_capacity_function(base)
         T_in, dw = ca.SX.sym("T_in"), ca.SX.sym("dw")
+        y, env = ca.SX.sym("T_lock"), ca.SX.sym("T_env")
+        lk, w = ca.SX.sym("locked"), ca.SX.sym("w")
         p = ca.SX.sym("p", len(PLATE_PARAM_NAMES))
         T_cap = f(T_in, dw, p)
-        self.f = ca.Function("plate_capacity_jac", [T_in, dw, p],
-                             [T_cap, ca.jacobian(T_cap, p)], ["T_in", "dw", "p"],
-                             ["T_cap", "dT_cap_dp"])
+        d = T_cap - y
+        r = (1.0 - lk) * d + lk * censored_residual(d, T_cap - env, w)
+        self.f = ca.Function("plate_fit_residual", [T_in, dw, y, env, lk, w, p],
+                             [T_cap, r, ca.jacobian(T_cap, p), ca.jacobian(r, p)],
+                             ["T_in", "dw", "T_lock", "T_env", "locked", "w", "p"],
+                             ["T_cap", "r", "dT_cap_dp", "dr_dp"])
+        if self.f.has_free():
+            raise RuntimeError("plate_fit_residual Function has free symbols")
         self._maps: dict[int, ca.Function] = {}
 
-    def __call__(self, T_in: np.ndarray, dw: np.ndarray, p: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, T_in: np.ndarray, dw: np.ndarray, p: np.ndarray,
+                 y: np.ndarray | None = None, env: np.ndarray | None = None,
+                 locked: np.ndarray | None = None, w: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = T_in.size
         fm = self._maps.get(n)
         if fm is None:
             fm = self._maps[n] = self.f.map(n)
-        v, J = fm(T_in[None, :], dw[None, :], p)
-        return np.asarray(v, float).ravel(), np.asarray(J, float).reshape(n, -1)
+        zero = np.zeros(n)
+        out = fm(*((zero if a is None else a)[None, :] for a in (T_in, dw, y, env, locked, w)),
+                 p)
+        v, r, Jc, Jr = (np.asarray(o, float) for o in out)
+        return v.ravel(), r.ravel(), Jc.reshape(n, -1), Jr.reshape(n, -1)
 
 
 _MODEL_CACHE: dict[Any, _Model] = {}
@@ -223,17 +375,30 @@ def _side_guess(t: np.ndarray, y: np.ndarray) -> tuple[float, float] | None:
     sel = t >= np.median(t)
     if sel.sum() < 2 or np.ptp(t[sel]) <= 0:
         sel = np.ones_like(t, bool)
+    if np.ptp(t[sel]) <= 0:
+        return None
     b, a = np.polyfit(t[sel], y[sel], 1)
     if b <= 1e-3:
         return None
     return float(b), float(-a / b)
 
 
-def _starts(T_in: np.ndarray, y: np.ndarray, faces: int, base: PlateParams) -> list[dict]:
+def _starts(T_in: np.ndarray, y: np.ndarray, locked: np.ndarray, faces: int,
+            base: PlateParams) -> list[dict]:
+    """Start points of the multi-start.
+
+    1. Lines through the upper half of each side's slipping points (its needs if it has fewer
+       than 3 slipping points); T_pp from the points at small input torque.
+    2. Ramp gradient :data:`START_GRADIENT` on both sides, no preloads.
+    3. The same gradients with the ramp lines shifted: T_np = +10 % of the largest drive input
+       and -10 % of the largest coast input (the signs of Tables 5.6 and 7.4).
+    """
     starts = []
     guess: dict[str, float] = {}
     for side, sgn in (("drive", 1.0), ("coast", -1.0)):
         m = sgn * T_in > 0
+        if (m & ~locked).sum() >= 3:
+            m = m & ~locked
         g = _side_guess(sgn * T_in[m], y[m])
         if g is not None:
             guess[f"ramp_angle_{side}"] = _angle_for_gradient(g[0], faces, base)
@@ -241,10 +406,26 @@ def _starts(T_in: np.ndarray, y: np.ndarray, faces: int, base: PlateParams) -> l
     small = np.abs(T_in) < 0.1 * max(float(np.abs(T_in).max()), 1.0)
     guess["preload_torque"] = float(np.median(y[small])) if small.any() else 0.0
     starts.append(guess)
-    starts.append({"ramp_angle_drive": math.radians(40.0), "ramp_angle_coast": math.radians(40.0),
-                   "preload_torque": 0.0, "negative_preload_drive": 0.0,
-                   "negative_preload_coast": 0.0})
+    th = _angle_for_gradient(START_GRADIENT, faces, base)
+    generic = {"ramp_angle_drive": th, "ramp_angle_coast": th, "preload_torque": 0.0,
+               "negative_preload_drive": 0.0, "negative_preload_coast": 0.0}
+    starts.append(generic)
+    t_d = float(np.max(T_in, initial=0.0))
+    t_c = float(np.max(-T_in, initial=0.0))
+    starts.append({**generic, "negative_preload_drive": 0.1 * t_d,
+                   "negative_preload_coast": -0.1 * t_c})
     return starts
+
+
+def _angle_sensitivity(theta: float, mu_r: float) -> float:
+    """|d ln(nabla_r) / d theta| = 2 / sin(2 (theta + atan mu_r)) [1/rad] (from Eq 3.43).
+
+    The relative change of the ramp gradient per radian of ramp angle: least (2) at
+    ``theta = 45 deg - atan(mu_r)`` (37.6 deg for mu_r = 0.13), unbounded as theta + atan(mu_r)
+    approaches 90 deg.
+    """
+    a = 2.0 * (theta + math.atan(mu_r))
+    return 2.0 / max(abs(math.sin(a)), 1e-12)
 
 
 def _clip(name: str, v: float, bounds: dict[str, tuple[float, float]]) -> float:
@@ -258,6 +439,9 @@ def fit_plate(
     T_lock: Any,
     dw: Any = None,
     *,
+    locked: Any = None,
+    censor_locked: bool = True,
+    locked_weight: float = LOCKED_EXCESS_WEIGHT,
     base: PlateParams | None = None,
     friction_faces: tuple[int, ...] = ALLOWED_FACES,
     fit_preload_gradient: bool = False,
@@ -275,6 +459,13 @@ def fit_plate(
     dw : array_like, optional
         Differential speed [rad/s] of each point (clutch slip speed for mu_p); default 40 rpm
         (the reference speed, where the friction factor is 1).
+    locked : array_like of bool, optional
+        Points whose T_lock is a need (a lower bound on the capacity), not a value; default
+        ``|dw| < 0.1 rad/s`` (the thesis' lock threshold) when ``dw`` is given, else none.
+    censor_locked : bool
+        Fit locked points one-sided (module docstring); False fits every point as a value.
+    locked_weight : float
+        Weight w of an excess capacity at a locked point [1], 0 <= w <= 1.
     base : PlateParams, optional
         Geometry, clutch friction and the values of the parameters that are not fitted
         (default: Table 3.1 with the lsd-ocp geometry).
@@ -293,12 +484,19 @@ def fit_plate(
     T_in = np.asarray(T_in, float).ravel()
     y = np.asarray(T_lock, float).ravel()
     base = base if base is not None else PlateParams(math.radians(45.0), math.radians(45.0), 12)
+    if locked is None:
+        lk = (np.abs(np.asarray(dw, float)).ravel() < LOCK_THRESHOLD if dw is not None
+              else np.zeros(T_in.shape, bool))
+    else:
+        lk = np.asarray(locked, bool).ravel()
     dw = (np.full_like(T_in, base.friction.reference_slip_speed) if dw is None
           else np.broadcast_to(np.asarray(dw, float), T_in.shape).ravel().copy())
-    if not (T_in.size == y.size == dw.size):
-        raise ValueError("T_in, T_lock and dw must have the same number of points")
+    if not (T_in.size == y.size == dw.size == lk.size):
+        raise ValueError("T_in, T_lock, dw and locked must have the same number of points")
     if any(f <= 0 or f % 2 for f in friction_faces) or not friction_faces:
         raise ValueError(f"friction_faces must be positive even integers, got {friction_faces}")
+    if not 0.0 <= locked_weight <= 1.0:
+        raise ValueError(f"locked_weight must be in [0, 1], got {locked_weight}")
     bnd = {**BOUNDS, **(bounds or {})}
     names = list(FIT_PARAMETERS[:5])
     if fit_preload_gradient:
@@ -310,6 +508,9 @@ def fit_plate(
     ub = np.array([bnd[n][1] for n in names])
     model = _model(base)
     p_full0 = base.vector()
+    L = (lk if censor_locked else np.zeros_like(lk)).astype(float)
+    wv = np.full(T_in.size, float(locked_weight))
+    env = np.nan_to_num(need_envelope(T_in, y, L > 0), nan=0.0)
 
     def full(x: np.ndarray, faces: float) -> np.ndarray:
         p = p_full0.copy()
@@ -322,23 +523,24 @@ def fit_plate(
                    else 100.0 for n in names])
 
     def solve(faces: int, x0: np.ndarray) -> Any:
-        def res(u: np.ndarray) -> np.ndarray:
-            v, _ = model(T_in, dw, full(u * xs, faces))
-            return v - y
+        last: dict[str, Any] = {}
 
-        def jac(u: np.ndarray) -> np.ndarray:
-            _, J = model(T_in, dw, full(u * xs, faces))
-            return J[:, idx] * xs
+        def ev(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            if last.get("u") is None or not np.array_equal(last["u"], u):
+                _, r, _, Jr = model(T_in, dw, full(u * xs, faces), y, env, L, wv)
+                last.update(u=u.copy(), r=r, J=Jr[:, idx] * xs)
+            return last["r"], last["J"]
 
-        return least_squares(res, x0 / xs, jac=jac, bounds=(lb / xs, ub / xs), method="trf",
-                             x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
+        return least_squares(lambda u: ev(u)[0], x0 / xs, jac=lambda u: ev(u)[1],
+                             bounds=(lb / xs, ub / xs), method="trf", x_scale=1.0,
+                             xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
 
     best_by_faces: dict[int, Any] = {}
     prev: tuple[int, np.ndarray] | None = None
     for faces in sorted(friction_faces, reverse=True):
         cands = []
         if prev is None:  # multi-start at the first count; the others start from its solution
-            for st in _starts(T_in, y, faces, base):
+            for st in _starts(T_in, y, L > 0, faces, base):
                 x0 = np.array([_clip(n, st.get(n, float(p_full0[_IDX[n]])), bnd)
                                for n in names])
                 cands.append(x0)
@@ -359,19 +561,28 @@ def fit_plate(
     costs = {f: s.cost for f, s in best_by_faces.items()}
     c_min = min(costs.values())
     ties = [f for f, c in costs.items() if c <= c_min * (1.0 + FACE_TIE_RTOL) + 1e-12]
-    faces = max(ties)
+    # among counts that fit alike, the one whose ramp angles make the gradient least sensitive
+    # to the angle (a machining tolerance), then the largest count
+    ang = [k for k, n in enumerate(names) if "angle" in n]
+
+    def tie_key(f: int) -> tuple[float, int]:
+        xa = best_by_faces[f].x * xs
+        worst = max(_angle_sensitivity(float(xa[k]), float(base.ramp_friction)) for k in ang)
+        return (round(worst, 6), -f)
+
+    faces = min(ties, key=tie_key)
     sol = best_by_faces[faces]
     x = sol.x * xs
     p_best = full(x, faces)
     params = replace(base, **{n: float(p_best[i]) for i, n in enumerate(PLATE_PARAM_NAMES)})
-    v, J = model(T_in, dw, p_best)
-    m = metrics(y, v)
+    v, _, Jc, Jr = model(T_in, dw, p_best, y, env, L, wv)
+    cm = censored_metrics(y, v, L > 0)
     n_pts = y.size
     rmse_by_faces = {f: math.sqrt(2.0 * c / n_pts) for f, c in sorted(costs.items())}
 
     sens: dict[str, float] = {}
     err: dict[str, float] = {}
-    Jf = J[:, idx]
+    Jf = Jr[:, idx]
     dof = max(n_pts - len(names), 1)
     s2 = 2.0 * sol.cost / dof
     try:
@@ -381,7 +592,7 @@ def fit_plate(
         se = np.full(len(names), math.nan)
     for k, n in enumerate(names):
         f_disp = _DISPLAY[n][1]
-        sens[n] = float(np.sqrt(np.mean(Jf[:, k] ** 2))) / f_disp
+        sens[n] = float(np.sqrt(np.mean(Jc[:, idx[k]] ** 2))) / f_disp
         err[n] = float(se[k]) * f_disp
     order = sorted(rmse_by_faces)
     pos = order.index(faces)
@@ -391,20 +602,27 @@ def fit_plate(
     err["friction_faces"] = math.nan
     values = {n: (float(p_best[_IDX[n]]) * _DISPLAY[n][1], _DISPLAY[n][0])
               for n in (*FIT_PARAMETERS, "friction_faces")}
+    censored = bool(censor_locked and lk.any())
     return PlateFit(
         params=params,
         fitted=tuple(names),
         values=values,
         sensitivity=sens,
         std_error=err,
-        rmse=m["rmse"],
-        nmse=m["nmse"],
+        rmse=cm["rmse"] if censored else cm["rmse_all"],
+        nmse=cm["nmse"] if censored else cm["nmse_all"],
         cost_by_faces=rmse_by_faces,
         faces_identifiable=len(ties) == 1,
         n_points=n_pts,
         success=bool(sol.success),
         message=str(sol.message),
         wall_time=time.perf_counter() - t0,
+        censored=censored,
+        n_locked=int(lk.sum()),
+        locked_met=cm["locked_met"],
+        locked_shortfall=cm["locked_shortfall"],
+        rmse_all=cm["rmse_all"],
+        nmse_all=cm["nmse_all"],
     )
 
 
@@ -414,7 +632,7 @@ def predict(fit_or_params: PlateFit | PlateParams, T_in: Any, dw: Any = None) ->
     T_in = np.asarray(T_in, float).ravel()
     dw = (np.full_like(T_in, params.friction.reference_slip_speed) if dw is None
           else np.broadcast_to(np.asarray(dw, float), T_in.shape).ravel().copy())
-    v, _ = _model(params)(T_in, dw, params.vector())
+    v = _model(params)(T_in, dw, params.vector())[0]
     return v
 
 

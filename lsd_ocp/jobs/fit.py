@@ -25,6 +25,7 @@ from lsd_ocp.errors import InputError
 from lsd_ocp.fit.extract import T_LOCK_CONVENTION, Cloud, check_points, extract_cloud
 from lsd_ocp.fit.plate_fit import (
     FIT_PARAMETERS,
+    LOCKED_EXCESS_WEIGHT,
     PlateFit,
     SpeedTrend,
     fit_plate,
@@ -51,7 +52,10 @@ class FitJob:
     params : dict
         Fitted values of the pooled fit, name -> value in display units (deg, Nm, 1).
     metrics : dict
-        ``rmse`` [Nm], ``nmse`` [%], ``n_points``, ``wall_time`` [s] of the pooled fit.
+        Of the pooled fit: ``rmse`` [Nm] and ``nmse`` [%] over the slipping points,
+        ``n_points``, ``n_locked``, ``locked_met`` (share of locked needs met) [1],
+        ``locked_shortfall`` [Nm], ``rmse_all`` (every point as a value) [Nm], ``wall_time``
+        [s].
     verify : dict or None
         See :func:`run_fit`.
     fit : PlateFit
@@ -119,7 +123,9 @@ def _plate_yaml(fit: PlateFit, base: dict[str, Any]) -> dict[str, Any]:
 
 
 def _fit(cloud: Cloud, base_cfg: Any, **kw: Any) -> PlateFit:
-    return fit_plate(cloud.T_in, cloud.T_lock, cloud.dw, base=base_cfg.params(), **kw)
+    """Censored fit: locked points (|dw| < 0.1 rad/s) are lower bounds (docs/fit.md)."""
+    return fit_plate(cloud.T_in, cloud.T_lock, cloud.dw, locked=cloud.locked,
+                     base=base_cfg.params(), **kw)
 
 
 def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds: list[float],
@@ -145,17 +151,31 @@ def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds
         for bf in bin_fits:
             row += f"{bf.values[n][0]:>10.1f}"
         lines.append(row)
-    row = f"{'RMSE':<24}{fit.rmse:>12.1f}{'':>20}  Nm"
-    row2 = f"{'NMSE (Eq 3.47)':<24}{fit.nmse:>12.2f}{'':>20}  %"
-    for bf in bin_fits:
-        row += f"{bf.rmse:>10.1f}"
-        row2 += f"{bf.nmse:>10.2f}"
-    lines += [row, row2, ""]
+    what = "slipping" if fit.censored else "all"
+    rows = [
+        (f"RMSE ({what})", "rmse", "Nm", ".1f"),
+        (f"NMSE ({what}, Eq 3.47)", "nmse", "%", ".2f"),
+        ("locked needs met", "locked_met", "%", ".1f"),
+        ("locked shortfall RMS", "locked_shortfall", "Nm", ".1f"),
+        ("RMSE (all as values)", "rmse_all", "Nm", ".1f"),
+    ]
+    for label, attr, unit, fmt in rows:
+        scale = 100.0 if attr == "locked_met" else 1.0
+        row = f"{label:<24}{getattr(fit, attr) * scale:>12{fmt}}{'':>20}  {unit:<4}"
+        for bf in bin_fits:
+            row += f"{getattr(bf, attr) * scale:>10{fmt}}"
+        lines.append(row)
+    lines.append("")
+    if fit.censored:
+        lines.append(f"locked points ({fit.n_locked} of {fit.n_points}, |dw| < 0.1 rad/s) are "
+                     "lower bounds on the capacity: only a shortfall is fitted, with a weight "
+                     f"{LOCKED_EXCESS_WEIGHT:g} on capacity above their need envelope")
     lines.append("sensitivity: RMS of dT_lock/dp over the cloud [Nm per unit]; friction_faces: "
                  "RMSE rise [Nm] at the nearest other count")
     if not fit.faces_identifiable:
         lines.append("friction faces: several counts fit equally well (the clutch friction "
-                     "does not depend on the clamp load); the largest was kept")
+                     "does not depend on the clamp load); kept: the count whose ramp angles make "
+                     "the gradient least sensitive to the angle")
     lines.append(f"thesis convention (half locking torque): T_pp = "
                  f"{fit.value('preload_torque') / 2:.1f} Nm; negative preloads are input "
                  "torques and need no conversion")
@@ -222,11 +242,15 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
     stem = yaml_path.with_suffix("")
     plate = _plate_yaml(fit, base)
     PlateConfig.model_validate(plate)  # what we write must load as it is
+    quality = (f"RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over "
+               f"{fit.n_slipping} slipping points; {100.0 * fit.locked_met:.0f} % of the "
+               f"{fit.n_locked} locked needs met" if fit.censored else
+               f"RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over {cloud.n} points")
     header = (f"# Passive plate LSD fitted by 'lsd-ocp fit-passive' to {src.name} "
-              f"({cloud.kind}).\n# RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over "
-              f"{cloud.n} points. Torques are full left/right differences\n# (the thesis' "
-              "Sec 5.7.1 / Ch. 7 locking torques are half); a negative negative preload "
-              "means\n# the ramp already locks at zero input torque (docs/fit.md).\n")
+              f"({cloud.kind}).\n# {quality}.\n# Torques are full left/right differences "
+              "(the thesis' Sec 5.7.1 / Ch. 7 locking torques are half);\n# a negative "
+              "negative preload means the ramp already locks at zero input torque "
+              "(docs/fit.md).\n")
     text = header + yaml.safe_dump(plate, sort_keys=False)
     yaml_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = yaml_path.with_name(f".{yaml_path.name}.tmp")
@@ -264,6 +288,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
             "dw": V(cloud.dw, "rad/s", ("point",), "omega_left - omega_right, driven axle"),
             "speed": V(cloud.speed, "m/s", ("point",)),
             "bin": V(cloud.bin, "1", ("point",), "speed bin index"),
+            "locked": V(cloud.locked, "1", ("point",),
+                        "|dw| < 0.1 rad/s: T_lock is a need (lower bound), not a value"),
             "T_lock_fit": V(predict(fit, cloud.T_in, cloud.dw), "N m", ("point",),
                             "fitted capacity at each point"),
         },
@@ -276,6 +302,10 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
     }
     gattrs: dict[str, dict[str, Any]] = {
         "params": {"rmse": fit.rmse, "nmse": fit.nmse, "n_points": fit.n_points,
+                   "censored": fit.censored, "n_locked": fit.n_locked,
+                   "locked_met": fit.locked_met, "locked_shortfall": fit.locked_shortfall,
+                   "rmse_all": fit.rmse_all, "nmse_all": fit.nmse_all,
+                   "locked_weight": LOCKED_EXCESS_WEIGHT,
                    "faces_identifiable": fit.faces_identifiable, "wall_time": fit.wall_time,
                    "rmse_by_faces": str(fit.cost_by_faces)},
         "cloud": {"T_lock_convention": T_LOCK_CONVENTION, "kind": cloud.kind},
@@ -287,6 +317,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
                        ("speed", "param"), "per-bin fitted values [unit of params/unit]"),
             "rmse": V(np.array([bf.rmse for bf in bin_fits]), "N m", ("speed",)),
             "nmse": V(np.array([bf.nmse for bf in bin_fits]), "%", ("speed",)),
+            "locked_met": V(np.array([bf.locked_met for bf in bin_fits]), "1", ("speed",),
+                            "share of locked needs met"),
             "T_lock": V(np.array([predict(bf, grid) for bf in bin_fits]), "N m",
                         ("speed", "T_in"), "per-bin fitted curves on curve/T_in"),
         }
@@ -304,11 +336,15 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
                                           attrs=attrs))
     png = plot_fit(cloud, curves, stem.with_name(f"{stem.name}.png"),
                    f"{cloud.attrs.get('name', src.stem)}: passive fit, RMSE {fit.rmse:.0f} Nm, "
-                   f"NMSE {fit.nmse:.1f} %")
+                   f"NMSE {fit.nmse:.1f} %" + (f" (slipping); locked needs met "
+                                               f"{100 * fit.locked_met:.0f} %"
+                                               if fit.censored else ""))
     table = _fmt_table(cloud, fit, bin_fits, bin_speeds, trend, src)
     if check is not None:
         table += "\n" + _fmt_verify(check)
     metrics = {"rmse": fit.rmse, "nmse": fit.nmse, "n_points": float(fit.n_points),
+               "n_locked": float(fit.n_locked), "locked_met": fit.locked_met,
+               "locked_shortfall": fit.locked_shortfall, "rmse_all": fit.rmse_all,
                "wall_time": time.perf_counter() - t0}
     return FitJob(table=table, files=[yaml_path, h5, png],
                   params={n: fit.values[n][0] for n in rows}, metrics=metrics, verify=check,
