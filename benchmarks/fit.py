@@ -14,6 +14,7 @@ import sys
 import time
 
 import numpy as np
+from _util import ROOT  # noqa: F401  (puts the repository on sys.path)
 
 from lsd_ocp.fit.plate_fit import fit_plate, predict
 from lsd_ocp.models.plate import ClutchFriction, PlateParams
