@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import CONFIGS
 
 from lsd_ocp import results
 from lsd_ocp.config.handling import HandlingSettings, Weights
@@ -21,7 +22,6 @@ from lsd_ocp.qss.handling import (
     phase_table,
     weights,
 )
-from tests.conftest import CONFIGS
 
 U = 20.0
 STEP = 1.5

@@ -8,6 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import CONFIGS
 
 from lsd_ocp.jobs.common import build_models, load_car
 from lsd_ocp.qss.grid import FeasibilitySolver
@@ -19,7 +20,6 @@ from lsd_ocp.qss.linear import (
     understeer_angle,
     yaw_bandwidth,
 )
-from tests.conftest import CONFIGS
 
 
 @pytest.fixture(scope="module")

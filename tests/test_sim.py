@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import CONFIGS, ROOT
 
 from lsd_ocp import results
 from lsd_ocp.config.loader import load
@@ -19,7 +20,6 @@ from lsd_ocp.errors import ConfigError, InputError
 from lsd_ocp.jobs.common import load_car
 from lsd_ocp.jobs.handling import load_manoeuvre, run_sim
 from lsd_ocp.sim import Simulator, slip_saturation
-from tests.conftest import CONFIGS, ROOT
 
 MAN = ROOT / "tracks" / "manoeuvres"
 RADIUS = 150.0
