@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from lsd_ocp import __version__
-from lsd_ocp.errors import ConfigError, LsdOcpError, SolverError
+from lsd_ocp.errors import ConfigError, InputError, LsdOcpError, SolverError
 
 
 def _report_errors(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -238,17 +238,19 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
 @click.argument("track", type=click.Path(path_type=Path))
 @click.option(
     "--method",
-    type=click.Choice(["qss"]),
-    default="qss",
-    show_default=True,
-    help="qss: GG-V map + forward/backward speed profile (thesis Sec 5.3).",
+    type=click.Choice(["qss", "transient"]),
+    default=None,
+    help="qss: GG-V map + forward/backward speed profile (Sec 5.3); transient: "
+    "minimum-time optimal control by direct collocation (Ch. 7). Default: the "
+    "track file's method.",
 )
 @click.option(
     "--diff",
     "diff",
-    type=click.Path(path_type=Path),
     default=None,
-    help="A differential YAML that replaces the car's differential.",
+    metavar="open|locked|optimal|DIFF.yaml",
+    help="Differential: open, locked, optimal (transient only: T_lock free) or a "
+    "differential YAML (passive model).",
 )
 @click.option(
     "--friction",
@@ -261,15 +263,44 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
     "--output",
     type=click.Path(path_type=Path),
     default=None,
-    help="HDF5 file (default: results/<track>_qss.h5); PNGs go beside it.",
+    help="HDF5 file (default: results/<track>_<method>.h5); PNGs go beside it.",
 )
 @_report_errors
 def lap(
-    track: Path, method: str, diff: Path | None, friction: float | None, output: Path | None
+    track: Path, method: str | None, diff: str | None, friction: float | None, output: Path | None
 ) -> None:
     """Lap time of the car named in the TRACK file."""
     from lsd_ocp.jobs import lap as job
 
+    if friction is not None and not (0.0 < friction <= 2.0):
+        raise InputError(f"--friction: expected a scale in (0, 2], got {friction:g}")
+    method = method or job.track_method(track)
+    if method == "transient":
+        try:
+            from lsd_ocp.jobs.lap_transient import run_transient
+        except ImportError:
+            raise InputError("--method transient is not available in this build of lsd-ocp "
+                             "(the transient OCP has not landed yet)") from None
+
+        result = run_transient(
+            track,
+            diff=diff,
+            friction=friction,
+            output=output,
+            progress=lambda msg: click.echo(f"  {msg}", err=True),
+        )
+        click.echo(
+            f"{result.name}: transient lap time {result.lap_time:.3f} s, IPOPT "
+            f"{result.ipopt_status} after {result.iterations} iterations"
+        )
+        click.echo(
+            f"  NLP {result.n_variables} variables x {result.n_constraints} "
+            f"constraints; build {result.build_time:.2f} s, solve "
+            f"{result.solve_time:.2f} s"
+        )
+        for path in result.files:
+            click.echo(f"wrote {path}")
+        return
     result = job.run_qss(
         track, diff=diff, friction=friction, output=output, progress_factory=_progress_factory
     )
@@ -321,6 +352,61 @@ def fit_passive(results_file: Path, output: Path | None, verify: bool) -> None:
     click.echo(result.table)
     for path in result.files:
         click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.argument("sweep_file", metavar="SWEEP.yaml", type=click.Path(path_type=Path))
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes (default: the sweep file's, else all cores).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="tcp://HOST:PORT",
+    help="Run on a Dask distributed cluster (needs the lsd-ocp[dask] extra).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="HDF5 file (default: results/<name>_sweep.h5); re-running resumes it.",
+)
+@click.option("--retry-failed", is_flag=True, help="Run the points that failed last time again.")
+@_report_errors
+def sweep(
+    sweep_file: Path,
+    workers: int | None,
+    scheduler: str | None,
+    output: Path | None,
+    retry_failed: bool,
+) -> None:
+    """Parameter sweep of GG areas or lap times; resumable, local processes or Dask."""
+    from lsd_ocp.jobs.sweep import run_sweep
+
+    result = run_sweep(
+        sweep_file,
+        workers=workers,
+        scheduler=scheduler,
+        output=output,
+        retry_failed=retry_failed,
+        progress_factory=_progress_factory,
+    )
+    click.echo(result.table)
+    click.echo(
+        f"{result.n_done} done ({result.n_run} run now, {result.n_skipped} from the "
+        f"file), {result.n_failed} failed, of {result.n_points} points"
+    )
+    for path in result.files:
+        click.echo(f"wrote {path}")
+    if result.n_failed:
+        raise SolverError(
+            f"{result.n_failed} sweep point(s) failed; their reasons are in the "
+            "result file; --retry-failed runs them again"
+        )
 
 
 if __name__ == "__main__":  # pragma: no cover

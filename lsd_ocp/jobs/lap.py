@@ -44,7 +44,7 @@ def load_lap_config(
     data, src = load_data(path)
     if isinstance(data, dict):
         if diff is not None:
-            ddata, _ = load_data(diff)
+            ddata = {"type": str(diff)} if str(diff) in ("open", "locked") else load_data(diff)[0]
             vehicle = data.get("vehicle")
             if isinstance(vehicle, dict):
                 data["vehicle"] = {**vehicle, "differential": ddata}
@@ -54,6 +54,12 @@ def load_lap_config(
         if method is not None:
             data["method"] = method
     return validate(data, LapConfig, src), dump_resolved(data)
+
+
+def track_method(path: str | Path) -> str:
+    """The method a track file asks for (``qss`` or ``transient``)."""
+    cfg, _ = load_lap_config(path)
+    return cfg.method
 
 
 def default_map_speeds(car) -> list[float]:
@@ -72,6 +78,11 @@ def run_qss(
     path: str | Path, *, diff=None, friction=None, output: Path | None = None, progress_factory=None
 ) -> LapJob:
     """GG-V map of the track file's car, then the QSS lap along the track's line."""
+    if diff is not None and str(diff) == "optimal":
+        raise InputError(
+            "--diff optimal needs --method transient; the QSS optimum is the "
+            "active differential (--diff configs/diffs/active.yaml)"
+        )
     cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss")
     track = cfg.source.build(cfg.name)
     car = cfg.vehicle

@@ -1,0 +1,480 @@
+"""Schema of a sweep file and its expansion into points (thesis Sec 5.4-5.6 studies).
+
+A sweep file names a base car (``base:``), fixed overrides (``set:``), the parameters to vary
+(``parameters:``, config key path -> a grid ``{start, stop, step}`` or a list of values), the
+metric (``metric:``, one of ``gg_area``, ``qss_lap``, ``transient``) and how to run it
+(``workers``, ``scheduler``, ``batch_size``, ``output``).  The file is read with the shared
+loader, so ``base:``, ``metric.track:`` and list values may be paths of YAML files.
+
+Key paths are dotted paths into the car config (``differential.ramp_angle_drive_deg``);
+with a lap metric, paths starting with ``track.`` go into the track file
+(``track.friction``).  Integer segments index lists (``drivetrain.gearbox.ratios.5``).
+A point is the base with its values set; it is validated with the car (and track) schema, so
+an unknown key path or a value out of range is reported against the sweep file's line.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BeforeValidator, Field, field_validator, model_validator
+
+from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config.loader import Source, _display, load_data, read_yaml, validate
+from lsd_ocp.errors import ConfigError
+
+__all__ = [
+    "GGAreaMetric",
+    "Point",
+    "QSSLapMetric",
+    "Sweep",
+    "SweepSpec",
+    "TransientMetric",
+    "grid_values",
+    "load_sweep",
+    "point_key",
+    "set_path",
+]
+
+#: Default boundary points per envelope of a sweep's GG-V map (the lap job uses 37).  25 needs
+#: 2/3 of the NLP solves; on Brands Hatch its lap time differed from the 37-point one by 0.1 s
+#: (0.1 %), a bias shared by all points of a sweep but as large as some setup effects.
+DEFAULT_MAP_POINTS = 25
+#: Values per parameter above which a grid is refused as a probable typo.
+MAX_GRID_VALUES = 10_000
+TRACK_PREFIX = "track."
+
+
+def grid_values(start: float, stop: float, step: float) -> list[float | int]:
+    """Values ``start, start + step, ...`` up to ``stop`` inclusive (within 1e-9 of a step).
+
+    Integers when ``start`` and ``step`` are integers; values are rounded to 12 significant
+    digits so that ``0.1``-steps give the numbers the user wrote.
+    """
+    if not step > 0:
+        raise ValueError(f"step must be > 0, got {step!r}")
+    if stop < start:
+        raise ValueError(f"empty grid: stop ({stop:g}) is below start ({start:g})")
+    n = math.floor((stop - start) / step + 1e-9) + 1
+    if n > MAX_GRID_VALUES:
+        raise ValueError(f"grid of {n} values (more than {MAX_GRID_VALUES}); check the step")
+    as_int = all(float(v).is_integer() for v in (start, step))
+    out: list[float | int] = []
+    for i in range(n):
+        v = start + i * step
+        out.append(round(v) if as_int else float(f"{v:.12g}"))
+    return out
+
+
+def _values(v: Any) -> list[Any]:
+    """A parameter's values: a list as given, or a ``{start, stop, step}`` grid expanded."""
+    if isinstance(v, dict):
+        keys = {"start", "stop", "step"}
+        unknown = sorted(set(v) - keys, key=str)
+        if unknown:
+            raise ValueError(f"unknown grid key {unknown[0]!r}; a grid has start, stop and step")
+        missing = sorted(keys - set(v))
+        if missing:
+            raise ValueError(f"a grid needs start, stop and step; {missing[0]} is missing")
+        for k in ("start", "stop", "step"):
+            if isinstance(v[k], bool) or not isinstance(v[k], int | float):
+                raise ValueError(f"grid {k} must be a number, got {v[k]!r}")
+        return grid_values(v["start"], v["stop"], v["step"])
+    if isinstance(v, list | tuple):
+        if not v:
+            raise ValueError("empty list of values")
+        return list(v)
+    raise ValueError(
+        f"expected a grid {{start, stop, step}} or a list of values, got {type(v).__name__}"
+    )
+
+
+Values = Annotated[list[Any], BeforeValidator(_values)]
+
+
+class GGAreaMetric(StrictModel):
+    """GG envelope area per speed (thesis Sec 5.2, Table 5.2); the objective is the mean area
+    over the speeds (maximised)."""
+
+    type: Literal["gg_area"]
+    speeds: list[PositiveFloat] | None = Field(
+        None, min_length=1, description="envelope speeds [m/s]; default: the car's gg.speeds")
+    points: int = Field(DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope")
+    friction: PositiveFloat = Field(1.0, le=2.0, description="road friction scale [-]")
+
+    @field_validator("speeds")
+    @classmethod
+    def _increasing(cls, v: list[float] | None) -> list[float] | None:
+        if v is not None and any(b <= a for a, b in itertools.pairwise(v)):
+            raise ValueError("must be strictly increasing")
+        return v
+
+
+class QSSLapMetric(StrictModel):
+    """QSS lap time on a track file (thesis Sec 5.3); minimised."""
+
+    type: Literal["qss_lap"]
+    track: dict[str, Any] = Field(description="the track file (a path to a track YAML)")
+    points: int = Field(
+        DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope of the GG-V map")
+    speeds: list[PositiveFloat] | None = Field(
+        None, min_length=2,
+        description="GG-V map speeds [m/s]; default: the track file's qss.speeds, else 7 "
+        "speeds from 10 m/s to 98 % of the rev-limited top speed")
+
+    @field_validator("speeds")
+    @classmethod
+    def _increasing(cls, v: list[float] | None) -> list[float] | None:
+        return GGAreaMetric._increasing(v)
+
+
+class TransientMetric(StrictModel):
+    """Minimum time of the transient OCP (thesis Ch. 7) on a track file; minimised."""
+
+    type: Literal["transient"]
+    track: dict[str, Any] = Field(description="the track file (a path to a track YAML)")
+    settings: dict[str, Any] = Field(
+        default_factory=dict,
+        description="transient problem settings (config/ocp.py TransientSettings); default: "
+        "the track file's, else the defaults")
+
+    @field_validator("settings")
+    @classmethod
+    def _settings(cls, v: dict[str, Any]) -> dict[str, Any]:
+        if v:
+            try:
+                from lsd_ocp.config.ocp import TransientSettings
+            except ImportError:
+                raise ValueError("transient metric not available yet") from None
+            from pydantic import ValidationError
+
+            try:
+                TransientSettings.model_validate(v)
+            except ValidationError as exc:
+                err = exc.errors(include_url=False)[0]
+                where = ".".join(str(x) for x in err.get("loc", ()))
+                raise ValueError(f"{where}: {err.get('msg', 'invalid')}") from None
+        return v
+
+
+Metric = Annotated[GGAreaMetric | QSSLapMetric | TransientMetric, Field(discriminator="type")]
+
+
+class SweepSpec(StrictModel):
+    """A sweep file."""
+
+    name: str = Field("sweep", description="a short name for tables, plots and the output")
+    description: str = Field("", description="free text")
+    base: dict[str, Any] | None = Field(
+        None, description="the base car (a path to a car YAML); default: the track's vehicle")
+    set: dict[str, Any] = Field(
+        default_factory=dict, description="fixed overrides of the base: key path -> value")
+    parameters: dict[str, Values] = Field(
+        min_length=1, description="key path -> grid {start, stop, step} or list of values")
+    metric: Metric
+    scheduler: str | None = Field(
+        None, description="Dask scheduler address (tcp://HOST:PORT); default: local processes")
+    workers: int | None = Field(None, ge=1, description="local processes; default: all cores")
+    batch_size: int = Field(1, ge=1, description="points per task")
+    output: str | None = Field(
+        None, description="HDF5 file (relative to the working directory); default "
+        "results/<name>_sweep.h5")
+
+    @field_validator("parameters", "set")
+    @classmethod
+    def _paths(cls, v: dict[str, Any]) -> dict[str, Any]:
+        for kp in v:
+            if not isinstance(kp, str) or not kp or any(not s for s in kp.split(".")):
+                raise ValueError(f"invalid key path {kp!r}; use dotted names like "
+                                 "differential.friction_faces")
+        return v
+
+    @model_validator(mode="after")
+    def _check(self) -> SweepSpec:
+        if self.base is None and not hasattr(self.metric, "track"):
+            raise ValueError("base (the car file) is required with the gg_area metric")
+        if not hasattr(self.metric, "track"):
+            for kp in (*self.parameters, *self.set):
+                if kp.startswith(TRACK_PREFIX):
+                    raise ValueError(f"{kp}: track parameters need a lap metric with a track")
+        for kp in self.parameters:
+            if kp in self.set:
+                raise ValueError(f"{kp} is both fixed (set) and varied (parameters)")
+        if self.scheduler is not None and "://" not in self.scheduler:
+            raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, got "
+                             f"{self.scheduler!r}")
+        return self
+
+    @property
+    def objective(self) -> tuple[str, str, str]:
+        """(name, units, 'min' or 'max') of the sweep's objective."""
+        if self.metric.type == "gg_area":
+            return "gg_area_mean", "(m/s^2)^2", "max"
+        return "lap_time", "s", "min"
+
+
+@dataclass(frozen=True)
+class Point:
+    """One sweep point: its index in grid order, its values by key path, and its key."""
+
+    index: int
+    values: dict[str, Any]
+    key: str
+
+
+@dataclass
+class Sweep:
+    """A loaded sweep: the spec, its resolved base data and the points of its grid."""
+
+    spec: SweepSpec
+    path: Path
+    car_data: dict[str, Any]
+    track_data: dict[str, Any] | None
+    labels: dict[str, list[str]]
+    points: list[Point] = field(default_factory=list)
+
+    @property
+    def parameters(self) -> list[str]:
+        return list(self.spec.parameters)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.spec.parameters.values())
+
+    def point_data(self, point: Point) -> tuple[dict[str, Any], dict[str, Any] | None]:
+        """The car data and track data (``None`` for ``gg_area``) of ``point``."""
+        return _apply(self.car_data, self.track_data, point.values)
+
+    def base_hash(self) -> str:
+        """SHA-256 of everything besides the parameters that decides a point's result: the
+        resolved base car, the fixed overrides, the metric (with the track) and the content
+        of every data file (``.tir``, ``.csv``) they reference."""
+        metric = self.spec.metric.model_dump(mode="json")
+        blob = {"car": self.car_data, "track": self.track_data, "set": self.spec.set,
+                "metric": metric}
+        text = json.dumps(blob, sort_keys=True, default=str)
+        h = hashlib.sha256(text.encode())
+        for f in sorted(_data_files(blob)):
+            h.update(f.encode())
+            h.update(hashlib.sha256(Path(f).read_bytes()).digest())
+        return h.hexdigest()
+
+    def resolved_yaml(self) -> str:
+        """The resolved sweep (base, set, parameters as value lists, metric) as YAML."""
+        import yaml
+
+        data = self.spec.model_dump(mode="json")
+        data["base"] = self.car_data
+        return yaml.safe_dump(data, sort_keys=False)
+
+
+def point_key(values: dict[str, Any]) -> str:
+    """A canonical text key of a point's values (JSON, keys in order, floats as repr)."""
+    return json.dumps([[k, _canon(v)] for k, v in values.items()], sort_keys=False)
+
+
+def _canon(v: Any) -> Any:
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return v
+    if isinstance(v, int | float):
+        f = float(v)
+        return int(f) if f.is_integer() and abs(f) < 2**53 else f
+    if isinstance(v, dict):
+        return {str(k): _canon(x) for k, x in sorted(v.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(v, list | tuple):
+        return [_canon(x) for x in v]
+    return str(v)
+
+
+def _data_files(data: Any) -> set[str]:
+    out: set[str] = set()
+    if isinstance(data, dict):
+        for v in data.values():
+            out |= _data_files(v)
+    elif isinstance(data, list):
+        for v in data:
+            out |= _data_files(v)
+    elif isinstance(data, str) and data.lower().endswith((".tir", ".csv")) and Path(
+            data).is_absolute() and Path(data).is_file():
+        out.add(data)
+    return out
+
+
+def set_path(data: dict[str, Any], key_path: str, value: Any) -> None:
+    """Set ``key_path`` (dotted; integer segments index lists) in ``data`` in place.
+
+    Missing mappings on the way are created (so a section left at its defaults can be
+    varied); raises ``ValueError`` where the path runs into a value that is not a section.
+    """
+    parts = key_path.split(".")
+    cur: Any = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        where = ".".join(parts[:i]) or "(top level)"
+        if isinstance(cur, dict):
+            if last:
+                cur[part] = copy.deepcopy(value)
+                return
+            if part not in cur or cur[part] is None:
+                cur[part] = {}
+            cur = cur[part]
+        elif isinstance(cur, list):
+            if not part.lstrip("-").isdigit():
+                raise ValueError(f"{where} is a list; index it with a number, not {part!r}")
+            k = int(part)
+            if not -len(cur) <= k < len(cur):
+                raise ValueError(f"index {k} is out of range for {where} ({len(cur)} items)")
+            if last:
+                cur[k] = copy.deepcopy(value)
+                return
+            cur = cur[k]
+        else:
+            raise ValueError(f"{where} is a value ({cur!r}), not a section with keys")
+
+
+def _apply(car: dict[str, Any], track: dict[str, Any] | None,
+           values: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    car = copy.deepcopy(car)
+    track = copy.deepcopy(track)
+    for kp, v in values.items():
+        if kp.startswith(TRACK_PREFIX):
+            assert track is not None
+            set_path(track, kp[len(TRACK_PREFIX):], v)
+        else:
+            set_path(car, kp, v)
+    if track is not None:
+        track["vehicle"] = car
+    return car, track
+
+
+def _label(raw: Any, value: Any) -> str:
+    if isinstance(raw, str):
+        return Path(raw).stem if raw.lower().endswith((".yaml", ".yml")) else raw
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, dict):
+        return str(value.get("name") or value.get("type") or json.dumps(value)[:20])
+    return str(value)
+
+
+def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
+    """Read and validate a sweep file; every parameter value (and every point, for grids of
+    up to ``check_points`` points) is validated against the car / track schema.
+
+    Raises
+    ------
+    ConfigError
+        One line per problem, located in the sweep file.
+    """
+    from lsd_ocp.config.car import CarConfig
+    from lsd_ocp.config.lap import LapConfig
+
+    path = Path(path)
+    data, src = load_data(path)
+    spec: SweepSpec = validate(data, SweepSpec, src)
+    raw, _ = read_yaml(path)
+    sweep_file = _display(path)
+
+    def where(section: str, kp: str) -> str:
+        line = src.lines.get((section, kp))
+        return f"{sweep_file}{f':{line}' if line else ''}: {section}.{kp}"
+
+    track = copy.deepcopy(spec.metric.track) if hasattr(spec.metric, "track") else None
+    if spec.base is not None:
+        car = copy.deepcopy(spec.base)
+    else:
+        car = copy.deepcopy(track.get("vehicle")) if track is not None else None
+        if not isinstance(car, dict):
+            raise ConfigError(f"{sweep_file}: base: the track file has no vehicle section; "
+                              "give base (the car file)")
+    errors: list[str] = []
+    for kp, v in spec.set.items():
+        try:
+            car, track = _apply(car, track, {kp: v})
+        except ValueError as exc:
+            errors.append(f"{where('set', kp)}: {exc}")
+    if errors:
+        raise ConfigError(errors)
+
+    raw_params = raw.get("parameters", {}) if isinstance(raw, dict) else {}
+    labels: dict[str, list[str]] = {}
+    for kp, vals in spec.parameters.items():
+        rv = raw_params.get(kp)
+        rv = rv if isinstance(rv, list) and len(rv) == len(vals) else [None] * len(vals)
+        labels[kp] = [_label(r, v) for r, v in zip(rv, vals, strict=True)]
+
+    sweep = Sweep(spec=spec, path=path, car_data=car, track_data=track, labels=labels)
+    names = list(spec.parameters)
+    combos = list(itertools.product(*spec.parameters.values()))
+    sweep.points = [
+        Point(i, dict(zip(names, c, strict=True)), point_key(dict(zip(names, c, strict=True))))
+        for i, c in enumerate(combos)
+    ]
+
+    # validate: the base with the fixed overrides, each value alone, then every point
+    def check(values: dict[str, Any], section: str, kp: str | None) -> list[str]:
+        try:
+            c, t = _apply(car, track, values)
+        except ValueError as exc:
+            return [f"{where(section, kp)}: {exc}" if kp else f"{sweep_file}: {exc}"]
+        out: list[str] = []
+        for schema, d, prefix in ((CarConfig, c, ""), (LapConfig, t, TRACK_PREFIX)):
+            if d is None or (schema is LapConfig and values
+                             and not any(k.startswith(TRACK_PREFIX) for k in values)):
+                continue
+            try:
+                validate(d, schema, Source(files={(): path}))
+            except ConfigError as exc:
+                for m in exc.messages:
+                    out.append(_relocate(m, values, prefix, where, section, kp, sweep_file))
+        return out
+
+    errors = check({}, "set", None)
+    if errors:
+        raise ConfigError(errors)
+    for kp, vals in spec.parameters.items():
+        for v in vals:
+            errors.extend(check({kp: v}, "parameters", kp))
+    if not errors and len(sweep.points) <= check_points:
+        seen: set[str] = set()
+        for p in sweep.points:
+            for m in check(p.values, "parameters", next(iter(p.values))):
+                if m not in seen:
+                    seen.add(m)
+                    errors.append(f"{m} (point {p.index + 1}: {_point_text(p.values)})")
+            if len(errors) >= 10:
+                break
+    if errors:
+        raise ConfigError(list(dict.fromkeys(errors)))
+    return sweep
+
+
+def _point_text(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k} = {v}" for k, v in values.items())
+
+
+def _relocate(msg: str, values: dict[str, Any], prefix: str, where, section: str,
+              kp: str | None, sweep_file: str) -> str:
+    """Re-locate a loader message about a point onto the sweep file's key."""
+    parts = msg.split(": ", 2)
+    if len(parts) < 3:
+        return f"{sweep_file}: {msg}"
+    _, key, text = parts
+    if prefix:
+        key = key[len("vehicle."):] if key.startswith("vehicle.") else TRACK_PREFIX + key
+    if key in values:
+        return f"{where(section, key)}: {text}"
+    for k in values:
+        if key.startswith(k + ".") or key.startswith(k + "["):
+            return f"{where(section, k)}: {key[len(k):].lstrip('.')}: {text}"
+    if kp is not None and values:
+        v = values.get(kp)
+        return f"{where(section, kp)}: with {kp} = {v!r}: {key}: {text}"
+    return f"{sweep_file}: base: {key}: {text}"
