@@ -14,6 +14,7 @@ from pydantic import Field, field_validator
 
 from lsd_ocp.config._base import PositiveFloat, StrictModel
 from lsd_ocp.config.car import CarConfig
+from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track import TrackSource
 
 
@@ -50,3 +51,4 @@ class LapConfig(StrictModel):
         1.0, le=2.0, description="road friction scale lambda_mu (Sec 7.3.1) [-]"
     )
     qss: QSSLapSettings = Field(default_factory=QSSLapSettings)
+    transient: TransientSettings = Field(default_factory=TransientSettings)

@@ -1,0 +1,129 @@
+"""Schema of the ``transient:`` section of a track file (the minimum-time OCP of Chapter 7).
+
+The driver and actuator limits of thesis Table 7.1 (load lag, power, rate and steering limits,
+torque split) are **not** repeated here: they belong to the car and come from its ``limits``
+section (:class:`lsd_ocp.config.vehicle.Limits`).  This section only holds the transcription
+(mesh, collocation), the differential mode, the boundary conditions, the smoothing and
+homotopy settings and the IPOPT options.  Every value is SI.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from lsd_ocp.config._base import PositiveFloat, StrictModel
+
+#: Differential modes of the transient problem.
+DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
+
+
+class IpoptSettings(StrictModel):
+    """IPOPT options used by the transient solve (exact Hessian always)."""
+
+    max_iter: int = Field(3000, ge=1, description="iteration limit")
+    tol: PositiveFloat = Field(1e-6, description="IPOPT convergence tolerance (scaled NLP error)")
+    acceptable_tol: PositiveFloat = Field(1e-4, description="IPOPT 'acceptable' tolerance")
+    mu_strategy: Literal["adaptive", "monotone"] = Field(
+        "monotone",
+        description="barrier update (monotone took half the iterations of adaptive on the bend "
+        "here, docs/ocp.md)",
+    )
+    linear_solver: Literal["mumps", "ma27", "ma57", "ma86", "ma97", "spral"] = Field(
+        "mumps", description="sparse linear solver (MUMPS ships with CasADi)"
+    )
+    print_level: int = Field(0, ge=0, le=12, description="IPOPT print level")
+    print_timing_statistics: bool = Field(False, description="IPOPT timing table at the end")
+
+
+class TransientSettings(StrictModel):
+    """The transient minimum-time problem (direct collocation in the distance domain)."""
+
+    step: PositiveFloat | None = Field(
+        None,
+        description="mesh step along the centreline [m]; default 0.5 m on open tracks "
+        "(manoeuvres) and 3 m on closed circuits",
+    )
+    degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree")
+    scheme: Literal["radau", "legendre"] = Field(
+        "radau", description="collocation points (Radau IIA is L-stable: stiff wheel dynamics)"
+    )
+    diff: Literal["car", "open", "locked", "optimal", "passive"] = Field(
+        "car",
+        description="differential mode: 'car' takes the car's differential (open -> open, "
+        "locked -> exact locked axle, anything else -> passive model with its lag); "
+        "'optimal' makes the bias magnitude a control (Eq 7.13-7.14)",
+    )
+    max_bias: PositiveFloat = Field(
+        4000.0,
+        description="optimal mode: upper bound of |T_bias| = |T_left - T_right| [Nm] "
+        "(lsd-ocp default, above any bias the driven tyres can react)",
+    )
+    max_wheel_torque: PositiveFloat = Field(
+        15000.0,
+        description="|gamma_t| bound [Nm] (lsd-ocp default; only keeps iterates finite, the "
+        "tyres and the power limit are the real limits)",
+    )
+    min_speed: PositiveFloat = Field(
+        5.0, description="lower bound of U [m/s] (the model assumes forward driving)"
+    )
+    initial: Literal["free", "given"] = Field(
+        "free",
+        description="open tracks: 'free' leaves the initial state free (Eq 7.31) except that "
+        "the loads start at their quasi-static values; 'given' also fixes U = initial_speed, "
+        "V = r = psi = 0 and n = initial_offset",
+    )
+    initial_speed: PositiveFloat | None = Field(
+        None, description="'given' start: U(0) [m/s]; default: the initial guess's start speed"
+    )
+    initial_offset: float = Field(0.0, description="'given' start: n(0) [m], + right")
+    guess: Literal["qss", "simple"] = Field(
+        "qss",
+        description="initial guess: the QSS lap over the car's GG-V map, or a point-mass speed "
+        "profile on the centreline",
+    )
+    warm_start: Literal["locked", "none"] = Field(
+        "locked",
+        description="optimal mode: solve the exactly locked axle first and start from it (with "
+        "the wheel-speed split that reproduces its bias), so the optimal LSD starts no slower "
+        "than locked; 'none' starts from the guess",
+    )
+    eps_dw: PositiveFloat = Field(
+        0.05,
+        description="optimal mode: width of the sign law T_bias = -T_mag tanh(dw / eps_dw) "
+        "[rad/s] (Eq 7.14; as models/smooth.py EPS_DW)",
+    )
+    homotopy_eps_dw: list[PositiveFloat] = Field(
+        default_factory=list,
+        description="optimal mode: wider eps_dw values [rad/s] solved first, each warm-starting "
+        "the next (empty: solve at eps_dw directly)",
+    )
+    homotopy_friction: list[PositiveFloat] = Field(
+        default_factory=list,
+        description="road friction scales solved before the target one, each warm-starting the "
+        "next (empty: none)",
+    )
+    regularisation: float = Field(
+        1e-4,
+        ge=0.0,
+        description="weight of the mean squared scaled control rates added to the normalised "
+        "lap time (damps chattering of the rate controls; 0 disables)",
+    )
+    nominal_time: PositiveFloat | None = Field(
+        None, description="time that normalises the objective [s]; default: the guess's time"
+    )
+    ipopt: IpoptSettings = Field(default_factory=IpoptSettings)
+
+    @field_validator("homotopy_eps_dw", "homotopy_friction")
+    @classmethod
+    def _short(cls, v: list[float]) -> list[float]:
+        if len(v) > 10:
+            raise ValueError(f"at most 10 homotopy steps, got {len(v)}")
+        return v
+
+    def mesh_step(self, closed: bool) -> float:
+        """The mesh step [m]: ``step`` or the default for an open / closed track."""
+        if self.step is not None:
+            return float(self.step)
+        return 3.0 if closed else 0.5

@@ -1,0 +1,224 @@
+"""Initial guesses of the transient OCP: a speed profile on the centreline, dressed as states.
+
+Two speed profiles:
+
+* :func:`qss_profile` -- the QSS lap (thesis Sec 5.3) over the car's GG-V map
+  (:class:`lsd_ocp.qss.gg.GGSolver`, cached per car and friction within the process);
+* :func:`simple_profile` -- a point-mass profile: cornering limit ``sqrt(mu g / |kappa|)``,
+  forward pass with ``min(mu g, P_max / (m U))`` and backward pass with ``mu g``
+  (``mu = SIMPLE_MU * lambda_mu``).
+
+:func:`guess_from_profile` turns ``U(s)``, ``ax(s)`` into every OCP state on the mesh: on the
+centreline (``n = psi = V = 0``), ``r = U kappa``, free-rolling wheel speeds of the corner
+velocities, quasi-static loads, kinematic steer ``delta = l kappa`` and the wheel torque
+``gamma_t = (m ax + F_drag) R``; the control rates are the time derivatives of the controls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lsd_ocp.models.loads import load_params, normal_loads
+from lsd_ocp.models.vehicle import chassis_params
+
+__all__ = [
+    "SIMPLE_MU",
+    "SIMPLE_V_MAX",
+    "Profile",
+    "guess_from_profile",
+    "qss_profile",
+    "simple_profile",
+]
+
+#: Friction coefficient of the point-mass guess (below the slick's ~1.5 peak: a guess should
+#: be feasible rather than optimal), -.
+SIMPLE_MU = 1.2
+#: Top speed of the point-mass guess, m/s.
+SIMPLE_V_MAX = 70.0
+#: Initial bias magnitude T_mag of the optimal-LSD guess, Nm (small: tanh(dw/eps) ~ 0 anyway).
+GUESS_T_MAG = 100.0
+
+_GGV_CACHE: dict[tuple, Any] = {}
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A speed profile along the centreline: ``s`` [m], ``U`` [m/s], ``ax`` [m/s^2], time [s]."""
+
+    s: np.ndarray
+    U: np.ndarray
+    ax: np.ndarray
+    time: float
+    source: str
+
+
+def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
+    """Point-mass speed profile on ``track``'s samples (see the module docstring)."""
+    s = np.asarray(track.s, dtype=float)
+    kap = np.asarray(track.kappa, dtype=float)
+    g = 9.81
+    mu = SIMPLE_MU * friction
+    m = float(car.vehicle.mass)
+    P = float(car.limits.max_power)
+    vlim = np.minimum(np.sqrt(mu * g / np.maximum(np.abs(kap), 1e-6)), SIMPLE_V_MAX)
+    ds = np.diff(s)
+
+    def passes(v0: float) -> np.ndarray:
+        v = vlim.copy()
+        v[0] = min(v[0], v0)
+        for k in range(len(ds)):  # forward: traction and power
+            a = min(mu * g, P / (m * max(v[k], 1.0)))
+            v[k + 1] = min(v[k + 1], np.sqrt(v[k] ** 2 + 2 * a * ds[k]))
+        for k in range(len(ds) - 1, -1, -1):  # backward: braking
+            v[k] = min(v[k], np.sqrt(v[k + 1] ** 2 + 2 * mu * g * ds[k]))
+        return v
+
+    if track.closed:
+        v = passes(float(vlim.min()))
+        v = passes(float(v[-1]))  # periodic: start from the end speed of the first sweep
+    else:
+        v = passes(SIMPLE_V_MAX)
+    ax = np.gradient(v**2 / 2.0, s)
+    t = float(np.sum(2.0 * ds / (v[1:] + v[:-1])))
+    return Profile(s=s, U=v, ax=ax, time=t, source="simple")
+
+
+def qss_profile(track: Any, car: Any, friction: float = 1.0,
+                start_speed: float | None = None) -> Profile:
+    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction)."""
+    from lsd_ocp.jobs.common import build_models
+    from lsd_ocp.jobs.lap import default_map_speeds
+    from lsd_ocp.qss.gg import GGSolver
+    from lsd_ocp.qss.lap import qss_lap
+
+    key = (car.model_dump_json(), float(friction))
+    ggv = _GGV_CACHE.get(key)
+    if ggv is None:
+        vm, tyre = build_models(car)
+        settings = car.gg.model_copy(update={"points": 37})
+        res = GGSolver(vm, tyre, settings).compute(default_map_speeds(car), lam=friction)
+        ggv = res.ggv_map()
+        _GGV_CACHE[key] = ggv
+    s, kappa = track.s, track.kappa
+    if track.closed:
+        s, kappa = s[:-1], kappa[:-1]
+    lap = qss_lap(ggv, s, kappa, closed=track.closed, v_start=start_speed)
+    U, ax = np.asarray(lap.U), np.asarray(lap.ax)
+    if track.closed:  # repeat the first sample at s = length
+        U, ax, s = np.r_[U, U[0]], np.r_[ax, ax[0]], np.r_[s, track.length]
+    return Profile(s=np.asarray(s), U=U, ax=ax, time=float(lap.lap_time), source="qss")
+
+
+def guess_from_profile(model: Any, profile: Profile, track: Any, s_nodes: np.ndarray,
+                       s_colloc: np.ndarray) -> dict:
+    """OCP states and rates on the mesh from a speed profile (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``Zn`` (n_z, N+1), ``Zc`` (n_z, N d), ``W`` (n_w, N) in physical units and ``time``
+        (the profile's time, s).
+    """
+    car = model.transient.car
+    s_all = np.concatenate([s_nodes, s_colloc.ravel()])
+    Z = _states_at(model, car, profile, track, s_all)
+    n_nodes = s_nodes.size
+    Zn, Zc = Z[:, :n_nodes], Z[:, n_nodes:]
+    # rates: d(control)/dt = d(control)/ds * U, per interval from the node values
+    N = n_nodes - 1
+    h = np.diff(s_nodes)
+    U_mid = 0.5 * (Zn[0, 1:] + Zn[0, :-1])
+    W = np.zeros((model.n_w, N))
+    for i, name in enumerate(model.w_names):
+        k = model.index(name.removesuffix("_rate"))
+        W[i] = np.clip((Zn[k, 1:] - Zn[k, :-1]) / h * U_mid, -0.95 * model.w_scale[i],
+                       0.95 * model.w_scale[i])
+    return {"Zn": Zn, "Zc": Zc, "W": W, "time": profile.time}
+
+
+def _states_at(model: Any, car: Any, prof: Profile, track: Any, s: np.ndarray) -> np.ndarray:
+    cp = chassis_params(car)
+    lp = load_params(car)
+    sw = np.asarray(s, dtype=float)
+    if track.closed:
+        sw = np.mod(sw, track.length)
+    U = np.interp(sw, prof.s, prof.U)
+    ax = np.interp(sw, prof.s, prof.ax)
+    kap = track.kappa_at(sw)
+    r = U * kap
+    ay = U * r
+    # free-rolling wheel speeds of the corner velocities U -/+ r t/2 (Eq 4.38-4.41)
+    om = [(U + r * cp.t_f / 2) / cp.R_f, (U - r * cp.t_f / 2) / cp.R_f,
+          (U + r * cp.t_r / 2) / cp.R_r, (U - r * cp.t_r / 2) / cp.R_r]
+    Fz = [np.array([float(v) for v in np.atleast_1d(f)]) for f in
+          _loads(ax, ay, U, lp)]
+    drag = 0.5 * cp.C_d * cp.rho * cp.A_f * U**2
+    gamma = (cp.m * ax + drag) * cp.R_r
+    lim = car.limits
+    gamma = np.minimum(gamma, 0.98 * lim.max_power / np.maximum(U / cp.R_r, 1.0))
+    delta = np.clip((cp.a + cp.b) * kap, -0.9 * lim.max_steer, 0.9 * lim.max_steer)
+    values = {
+        "U": U, "V": 0.0 * U, "r": r, "omega1": om[0], "omega2": om[1], "omega3": om[2],
+        "omega4": om[3], "omega34": 0.5 * (om[2] + om[3]), "omega12": 0.5 * (om[0] + om[1]),
+        "Fz1": Fz[0], "Fz2": Fz[1], "Fz3": Fz[2], "Fz4": Fz[3], "n": 0.0 * U, "psi": 0.0 * U,
+        "delta": delta, "gamma_t": gamma, "T_mag": np.full_like(U, GUESS_T_MAG),
+    }
+    out = np.zeros((model.n_z, s.size))
+    diff = model.diff
+    for i, name in enumerate(model.z_names):
+        if name in values:
+            out[i] = values[name]
+        elif diff is not None and name in diff.x_names:
+            out[i] = float(diff.x0[list(diff.x_names).index(name)])
+    return out
+
+
+def _loads(ax: np.ndarray, ay: np.ndarray, U: np.ndarray, lp: Any) -> list:
+    import casadi as ca
+
+    res = normal_loads(ca.DM(ax), ca.DM(ay), ca.DM(U), lp)
+    return [np.array(f, dtype=float).ravel() for f in res]
+
+
+#: Margin of the bias magnitude over the locked axle's bias when an optimal-LSD guess is made
+#: from a locked solution: T_mag = LOCKED_MARGIN_FACTOR |T_bias| + LOCKED_MARGIN_NM, Nm.
+LOCKED_MARGIN_FACTOR = 1.25
+LOCKED_MARGIN_NM = 50.0
+
+
+def guess_from_solution(model: Any, src_model: Any, Zn: np.ndarray, Zc: np.ndarray,
+                        W: np.ndarray, T_bias_n: np.ndarray, T_bias_c: np.ndarray,
+                        eps_dw: float) -> dict:
+    """Map a solution of ``src_model`` (same mesh) onto the states of ``model``, by name.
+
+    A locked solution becomes an optimal-LSD guess that reproduces it: the driven wheels
+    split around the axle speed by ``dw = -eps_dw atanh(T_bias / T_mag)`` with the magnitude
+    ``T_mag = LOCKED_MARGIN_FACTOR |T_bias| + LOCKED_MARGIN_NM``, so that
+    ``-T_mag tanh(dw / eps_dw)`` equals the locked bias.  ``T_bias_n`` / ``T_bias_c`` are the
+    source's bias at the nodes / collocation points [Nm].
+    """
+
+    def convert(Z: np.ndarray, T_bias: np.ndarray) -> np.ndarray:
+        src = {name: Z[i] for i, name in enumerate(src_model.z_names)}
+        T_mag = LOCKED_MARGIN_FACTOR * np.abs(T_bias) + LOCKED_MARGIN_NM
+        dw = -eps_dw * np.arctanh(np.clip(T_bias / T_mag, -0.999, 0.999))
+        for pair, (a, b) in (("omega34", ("omega3", "omega4")),
+                             ("omega12", ("omega1", "omega2"))):
+            if pair in src:
+                src[a], src[b] = src[pair] + 0.5 * dw, src[pair] - 0.5 * dw
+        src.setdefault("T_mag", T_mag)
+        out = np.zeros((model.n_z, Z.shape[1]))
+        for i, name in enumerate(model.z_names):
+            if name not in src:
+                raise ValueError(f"cannot map the {src_model.mode} solution: no {name}")
+            out[i] = src[name]
+        return out
+
+    Wo = np.zeros((model.n_w, W.shape[1]))
+    for i, name in enumerate(model.w_names):
+        if name in src_model.w_names:
+            Wo[i] = W[src_model.w_names.index(name)]
+    return {"Zn": convert(Zn, T_bias_n), "Zc": convert(Zc, T_bias_c), "W": Wo}

@@ -1,0 +1,88 @@
+"""PNG figures of a transient run (thesis Figs 7.2-7.6, 7.11): map, traces, wear energy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lsd_ocp.plots import _save, plt
+
+__all__ = ["traces", "track_map", "wear"]
+
+
+def _edges(track: Any) -> tuple:
+    s = np.asarray(track.s)
+    xl, yl = track.to_xy(s, -track.width_left_at(s))
+    xr, yr = track.to_xy(s, track.width_right_at(s))
+    return xl, yl, xr, yr
+
+
+def track_map(results: list, track: Any, path: Path, title: str = "") -> Path:
+    """Racing lines on the track: coloured by speed (left) and by locked/slipping (right)."""
+    from matplotlib.collections import LineCollection
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 6))
+    xl, yl, xr, yr = _edges(track)
+    for ax in (a1, a2):
+        ax.plot(xl, yl, "k-", lw=0.8)
+        ax.plot(xr, yr, "k-", lw=0.8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    res = results[0]
+    x, y = res["x"], res["y"]
+    pts = np.stack([x, y], axis=1)[:, None, :]
+    segs = np.concatenate([pts[:-1], pts[1:]], axis=1)
+    lc = LineCollection(segs, cmap="viridis", linewidths=2.5)
+    lc.set_array(0.5 * (res["speed"][1:] + res["speed"][:-1]))
+    a1.add_collection(lc)
+    fig.colorbar(lc, ax=a1, shrink=0.7, label="speed [m/s]")
+    a1.set_title(f"speed ({res.attrs.get('mode', '')})")
+    lock = res["lock_state"].astype(bool)
+    a2.plot(x, y, "-", color="0.7", lw=1)
+    a2.plot(x[lock], y[lock], ".", color="tab:blue", ms=3, label="locked |dw| < 0.1 rad/s")
+    a2.plot(x[~lock], y[~lock], ".", color="tab:red", ms=3, label="slipping")
+    for other in results[1:]:
+        a2.plot(other["x"], other["y"], "--", lw=1, label=other.attrs.get("mode", ""))
+    a2.legend(fontsize=8)
+    a2.set_title("differential state")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def traces(results: list, path: Path, title: str = "") -> Path:
+    """Speed, steer, wheel torque, T_lock and wheel-speed difference against s (Figs 7.4-7.5)."""
+    fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
+    for res in results:
+        lbl = res.attrs.get("mode", "")
+        s = res["s"]
+        axes[0].plot(s, res["speed"], label=lbl)
+        axes[1].plot(s, np.degrees(res["delta"]), label=lbl)
+        axes[2].plot(s, res["gamma_t"], label=lbl)
+        axes[3].plot(s, res["T_lock"], label=lbl)
+        axes[4].plot(s, res["dw"], label=lbl)
+    labels = ["speed [m/s]", "steer δ [deg]", "γ_t [N m]", "T_lock = (T3−T4)/2 [N m]",
+              "ω3 − ω4 [rad/s]"]
+    for ax, lab in zip(axes, labels, strict=True):
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+    axes[4].axhspan(-0.1, 0.1, color="0.9", label="locked band")
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("s [m]")
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def wear(results: list, path: Path, title: str = "") -> Path:
+    """Cumulative driven-wheel wear energy (Eq 7.40) against s (Fig 7.3)."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for res in results:
+        ax.plot(res["s"], res["wear_energy"].sum(axis=0) / 1e3, label=res.attrs.get("mode", ""))
+    ax.set_xlabel("s [m]")
+    ax.set_ylabel("driven-wheel wear energy [kJ]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    return _save(fig, path)

@@ -1,0 +1,548 @@
+"""The minimum-time problem of thesis Chapter 7 as a direct-collocation NLP.
+
+Two steps, both pure construction (no solving here):
+
+* :func:`build_ocp_model` turns the Chapter 7 vehicle Function (``"vehicle_ch7"``) and a
+  differential mode into the distance-domain dynamics of the OCP states ``z`` with the
+  control-rate inputs ``w`` (Functions ``"ocp_rhs"``, ``"ocp_outputs"``, ``"ocp_load_residual"``);
+* :func:`build_problem` transcribes them on a uniform mesh in ``s`` with ``d``-point
+  collocation and returns the NLP (variables, parameters, objective, constraints, bounds,
+  initial guess and an unpacking Function).
+
+OCP states ``z`` (physical units; the NLP works with ``z / z_scale``):
+
+* the Chapter 7 states of Eq 7.7 without ``s`` (``s`` is the independent variable):
+  ``U, V, r, omega1..4, Fz1..4, n, psi``; with the exactly locked axle the two driven wheel
+  speeds are one state ``omega34`` (``omega12`` for a front-driven car);
+* the controls of Eq 7.8 as states, so that their rates can be bounded (Eq 7.10, 7.11, 7.13):
+  ``delta`` [rad], ``gamma_t`` [Nm] and, for the optimal LSD, the bias magnitude ``T_mag`` [Nm];
+* for a passive differential, the differential model's own states (e.g. ``T_cap_lag``).
+
+Inputs ``w`` (piecewise constant per interval): the time rates ``delta_rate`` [rad/s],
+``gamma_t_rate`` [Nm/s] and ``T_mag_rate`` [Nm/s]; their bounds are the rate limits.
+
+Differential modes (``T_bias = T_left - T_right`` of the driven axle, ``dw = omega_L - omega_R``):
+
+* ``open``: ``T_bias = 0``;
+* ``locked``: ``omega_L = omega_R`` exactly (one state fewer); the bias is the torque that
+  keeps the wheels together, ``T_bias = (F_xL - F_xR) R`` (reported, not a variable);
+* ``optimal``: ``T_bias = -T_mag tanh(dw / eps_dw)`` with ``0 <= T_mag <= max_bias``: the sign
+  condition of Eq 7.14 holds by construction, without a complementarity constraint;
+* ``passive``: ``T_bias`` from a differential model (``"diff"`` Function) fed with the driven
+  axle's share of ``gamma_t`` as input torque (``k_p gamma_t`` for RWD: positive on drive,
+  negative on braking) and ``dw``, its lag states integrated with the vehicle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from lsd_ocp.models.loads import load_params, normal_loads
+from lsd_ocp.models.transient import TransientModel, torque_split
+from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
+from lsd_ocp.ocp.collocation import Collocation, collocation
+
+__all__ = [
+    "MODES",
+    "OUTPUT_NAMES",
+    "OcpModel",
+    "OcpProblem",
+    "build_ocp_model",
+    "build_problem",
+]
+
+#: Differential modes understood by :func:`build_ocp_model`.
+MODES = ("open", "locked", "optimal", "passive")
+
+#: Outputs of ``"ocp_outputs"`` (all at one point), with units.
+OUTPUT_NAMES = {
+    "omega": "rad/s", "T_bias": "Nm", "dw": "rad/s", "N_diff": "Nm", "Sf": "s/m",
+    "ax": "m/s^2", "ay": "m/s^2", "Fx": "N", "Fy": "N", "Fz_ss": "N", "slip_ratio": "1",
+    "slip_angle": "rad", "T_wheel": "Nm", "power": "W", "n_front": "m", "n_rear": "m",
+    "T_cap": "Nm",
+}
+
+#: Bounds of the physical states (SI), loose: they only keep iterates in the model's domain.
+_PHYS_BOUNDS = {
+    "V": (-15.0, 15.0), "r": (-3.0, 3.0), "omega": (0.0, 400.0), "psi": (-1.2, 1.2),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class OcpModel:
+    """Distance-domain dynamics of one differential mode.
+
+    Attributes
+    ----------
+    mode : str
+        ``open``, ``locked``, ``optimal`` or ``passive``.
+    z_names, z_units : tuple of str
+        OCP states.
+    z_scale, z_lb, z_ub : numpy.ndarray
+        Nominal magnitudes and (physical) bounds of the states.
+    w_names, w_units : tuple of str
+        Control-rate inputs.
+    w_scale : numpy.ndarray
+        Rate limits (the scaled rates are bounded by +-1).
+    rhs : casadi.Function
+        ``"ocp_rhs"``: inputs ``z, w, kappa_track`` [1/m], ``p`` = ``[lambda_mu, eps_dw]``;
+        outputs ``dzds`` (d z / d s), ``Sf`` [s/m], ``path`` = ``[power / P_max, n_front,
+        n_rear]``.
+    outputs : casadi.Function
+        ``"ocp_outputs"``: same inputs; outputs :data:`OUTPUT_NAMES`.
+    load_residual : casadi.Function
+        ``"ocp_load_residual"``: inputs ``z, kappa_track, p``; output ``res`` =
+        ``(Fz - Fz_ss) / z_scale`` (4), zero at the quasi-static loads.
+    transient : TransientModel
+        The Chapter 7 vehicle model.
+    diff : Any
+        The differential model (passive mode) or None.
+    max_power : float
+        P_max [W] (Eq 7.12).
+    """
+
+    mode: str
+    z_names: tuple[str, ...]
+    z_units: tuple[str, ...]
+    z_scale: np.ndarray
+    z_lb: np.ndarray
+    z_ub: np.ndarray
+    w_names: tuple[str, ...]
+    w_units: tuple[str, ...]
+    w_scale: np.ndarray
+    rhs: ca.Function
+    outputs: ca.Function
+    load_residual: ca.Function
+    transient: TransientModel = field(repr=False)
+    diff: Any = field(default=None, repr=False)
+    max_power: float = 0.0
+
+    @property
+    def n_z(self) -> int:
+        """Number of OCP states."""
+        return len(self.z_names)
+
+    @property
+    def n_w(self) -> int:
+        """Number of control-rate inputs."""
+        return len(self.w_names)
+
+    def index(self, name: str) -> int:
+        """Position of state ``name`` in ``z``."""
+        return self.z_names.index(name)
+
+
+def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = None) -> OcpModel:
+    """Wrap the Chapter 7 model for one differential mode (see the module docstring).
+
+    Parameters
+    ----------
+    tm : TransientModel
+        From :func:`lsd_ocp.models.transient.build_transient_vehicle`.
+    mode : {"open", "locked", "optimal", "passive"}
+        Differential mode.
+    settings : TransientSettings
+        ``max_bias``, ``max_wheel_torque`` and ``min_speed`` are used.
+    diff : DiffModel, optional
+        Passive mode: a ``build_differential(cfg, dynamic=True)`` model without inputs.
+
+    Returns
+    -------
+    OcpModel
+    """
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if mode == "passive":
+        if diff is None:
+            raise ValueError("passive mode needs a differential model")
+        if diff.n_u:
+            raise ValueError(
+                f"a passive differential has no inputs; the {diff.kind!r} model has "
+                f"{', '.join(diff.u_names)} (use the optimal mode for an active differential)"
+            )
+    car = tm.car
+    cp = chassis_params(car)
+    lp = load_params(car)
+    lim = car.limits
+    rwd = tm.layout == "rwd"
+    iL, iR = (2, 3) if rwd else (0, 1)
+    t_drv, R_drv = (cp.t_r, cp.R_r) if rwd else (cp.t_f, cp.R_f)
+    fz0 = lp.m * lp.g / 4.0
+
+    names: list[str] = ["U", "V", "r", "omega1", "omega2", "omega3", "omega4",
+                        "Fz1", "Fz2", "Fz3", "Fz4", "n", "psi"]
+    units: list[str] = ["m/s", "m/s", "rad/s"] + ["rad/s"] * 4 + ["N"] * 4 + ["m", "rad"]
+    scale: list[float] = [30.0, 3.0, 0.5] + [100.0] * 4 + [fz0] * 4 + [1.0, 0.1]
+    v_max = 100.0
+    lb: list[float] = [settings.min_speed, *_PHYS_BOUNDS["V"][:1], _PHYS_BOUNDS["r"][0]]
+    ub: list[float] = [v_max, _PHYS_BOUNDS["V"][1], _PHYS_BOUNDS["r"][1]]
+    lb += [_PHYS_BOUNDS["omega"][0]] * 4 + [0.0] * 4 + [-50.0, _PHYS_BOUNDS["psi"][0]]
+    ub += [_PHYS_BOUNDS["omega"][1]] * 4 + [4 * lp.m * lp.g] * 4 + [50.0, _PHYS_BOUNDS["psi"][1]]
+    if mode == "locked":  # one driven-axle speed
+        k = 3 + iR
+        names[3 + iL] = f"omega{iL + 1}{iR + 1}"
+        for lst in (names, units, scale, lb, ub):
+            del lst[k]
+    n_phys = len(names)
+    names += ["delta", "gamma_t"]
+    units += ["rad", "Nm"]
+    scale += [0.1, 1000.0]
+    lb += [-lim.max_steer, -settings.max_wheel_torque]
+    ub += [lim.max_steer, settings.max_wheel_torque]
+    w_names = ["delta_rate", "gamma_t_rate"]
+    w_units = ["rad/s", "Nm/s"]
+    w_scale = [lim.max_steer_rate, lim.max_torque_rate]
+    if mode == "optimal":
+        names.append("T_mag")
+        units.append("Nm")
+        scale.append(1000.0)
+        lb.append(0.0)
+        ub.append(settings.max_bias)
+        w_names.append("T_mag_rate")
+        w_units.append("Nm/s")
+        w_scale.append(lim.max_bias_rate)
+    n_d = 0
+    if mode == "passive":
+        n_d = diff.n_x
+        names += list(diff.x_names)
+        units += list(diff.x_units)
+        for u_, x0 in zip(diff.x_units, diff.x0, strict=True):
+            # a lagged capacity [Nm] is >= 0 (a free initial state must not start it negative);
+            # a fluid temperature [K] stays within 200-600 K
+            scale.append(1000.0 if u_ == "Nm" else max(abs(float(x0)), 1.0))
+            lb.append(0.0 if u_ == "Nm" else 200.0)
+            ub.append(1e5 if u_ == "Nm" else 600.0)
+
+    nz = len(names)
+    z = ca.SX.sym("z", nz)
+    w = ca.SX.sym("w", len(w_names))
+    kap = ca.SX.sym("kappa_track")
+    p = ca.SX.sym("p", 2)
+    lam, eps_dw = p[0], p[1]
+
+    U, V, r = z[0], z[1], z[2]
+    if mode == "locked":
+        om_ax = z[3 + iL]
+        om = [z[3], z[4], z[5]]
+        om.insert(iR, om_ax)  # the removed slot repeats the axle speed
+        rest = z[3 + 3:n_phys]
+    else:
+        om = [z[3 + i] for i in range(4)]
+        rest = z[7:n_phys]
+    Fz = [rest[i] for i in range(4)]
+    n, psi = rest[4], rest[5]
+    delta, gamma_t = z[n_phys], z[n_phys + 1]
+    dw = om[iL] - om[iR]
+    T_cap = ca.SX(0.0)
+    xd_dot: list = []
+    if mode == "optimal":
+        T_cap = z[n_phys + 2]
+        T_bias = -T_cap * ca.tanh(dw / eps_dw)
+    elif mode == "passive":
+        k_p = torque_split(gamma_t, tm.k_drive, tm.k_brake)
+        T_in = k_p * gamma_t if rwd else (1.0 - k_p) * gamma_t
+        xd = z[n_phys + 2:n_phys + 2 + n_d]
+        dres = diff.function(T_in=T_in, dw=dw, x=xd, u=ca.SX(0, 1))
+        T_bias, T_cap = dres["T_bias"], dres["T_cap"]
+        xd_dot = [dres["xdot"][i] for i in range(n_d)]
+    else:
+        T_bias = ca.SX(0.0)
+    x14 = ca.vertcat(U, V, r, *om, *Fz, 0.0, n, psi)
+    res = tm.function(x=x14, u=ca.vertcat(delta, gamma_t, T_bias), kappa_track=kap, p=lam)
+    xdot, Sf = res["xdot"], res["Sf"]
+    om_dot = [xdot[3 + i] for i in range(4)]
+    if mode == "locked":
+        # the bias that keeps the driven wheels together: J_w (om_dot_L - om_dot_R) = T_bias - ...
+        T_bias = -cp.J_w * (om_dot[iL] - om_dot[iR])
+        om_states_dot = [om_dot[i] for i in range(4) if i not in (iL, iR)]
+        om_states_dot.insert(iL, 0.5 * (om_dot[iL] + om_dot[iR]))
+        T_wheel = res["T_wheel"] + ca.vertcat(
+            *[(T_bias / 2.0 if i == iL else -T_bias / 2.0 if i == iR else 0.0) for i in range(4)]
+        )
+        T_cap = ca.fabs(T_bias)
+    else:
+        om_states_dot = om_dot
+        T_wheel = res["T_wheel"]
+    dzdt = ca.vertcat(xdot[0], xdot[1], xdot[2], *om_states_dot, xdot[7], xdot[8], xdot[9],
+                      xdot[10], xdot[12], xdot[13], w, *xd_dot)
+    dzds = dzdt * Sf
+    path = ca.vertcat(res["power"] / lim.max_power, res["n_front"], res["n_rear"])
+    rhs = ca.Function("ocp_rhs", [z, w, kap, p], [dzds, Sf, path],
+                      ["z", "w", "kappa_track", "p"], ["dzds", "Sf", "path"])
+    outs = {
+        "omega": ca.vertcat(*om), "T_bias": T_bias, "dw": dw,
+        "N_diff": diff_yaw_moment(T_bias, t_drv, R_drv), "Sf": Sf,
+        "ax": res["ax"], "ay": res["ay"], "Fx": res["Fx"], "Fy": res["Fy"],
+        "Fz_ss": res["Fz_ss"], "slip_ratio": res["kappa"], "slip_angle": res["alpha"],
+        "T_wheel": T_wheel, "power": res["power"], "n_front": res["n_front"],
+        "n_rear": res["n_rear"], "T_cap": T_cap,
+    }
+    outputs = ca.Function("ocp_outputs", [z, w, kap, p], [outs[k] for k in OUTPUT_NAMES],
+                          ["z", "w", "kappa_track", "p"], list(OUTPUT_NAMES))
+    Fz_ss = normal_loads(res["ax"], res["ay"], U, lp)
+    load_res = ca.vertcat(*[(Fz[i] - Fz_ss[i]) / fz0 for i in range(4)])
+    load_residual = ca.Function("ocp_load_residual", [z, kap, p], [load_res],
+                                ["z", "kappa_track", "p"], ["res"])
+    for f in (rhs, outputs, load_residual):
+        if f.has_free():
+            raise RuntimeError(f"{f.name()} has free symbols: {f.get_free()}")
+    return OcpModel(
+        mode=mode, z_names=tuple(names), z_units=tuple(units), z_scale=np.asarray(scale),
+        z_lb=np.asarray(lb, dtype=float), z_ub=np.asarray(ub, dtype=float),
+        w_names=tuple(w_names), w_units=tuple(w_units), w_scale=np.asarray(w_scale, dtype=float),
+        rhs=rhs, outputs=outputs, load_residual=load_residual, transient=tm, diff=diff,
+        max_power=float(lim.max_power),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Transcription
+# --------------------------------------------------------------------------------------------
+@dataclass(eq=False)
+class OcpProblem:
+    """A transcribed minimum-time problem (see :func:`build_problem`).
+
+    Attributes
+    ----------
+    model : OcpModel
+    colloc : Collocation
+    N : int
+        Number of mesh intervals.
+    h : float
+        Mesh step [m].
+    s_nodes : numpy.ndarray
+        (N+1,) interval boundaries [m].
+    s_colloc : numpy.ndarray
+        (N, d) collocation points [m].
+    closed : bool
+        Periodic boundary conditions (closed circuit).
+    nlp : dict
+        ``x`` (scaled decision vector), ``p`` (parameters), ``f``, ``g`` (MX).
+    key : tuple
+        Structure key: problems with equal keys share one built solver.
+    lbx, ubx, lbg, ubg, x0, p0 : numpy.ndarray
+        Bounds, initial guess (scaled) and parameter values.
+    unpack : casadi.Function
+        ``"unpack"``: input ``v`` (scaled decision vector); outputs ``Zn`` (n_z, N+1) node
+        states, ``Zc`` (n_z, N d) collocation states, ``W`` (n_w, N) rates, all physical.
+    g_blocks : dict
+        Name -> slice of ``g`` (``defect``, ``continuity``, ``path``, ``boundary``).
+    """
+
+    model: OcpModel
+    colloc: Collocation
+    N: int
+    h: float
+    s_nodes: np.ndarray
+    s_colloc: np.ndarray
+    closed: bool
+    nlp: dict
+    key: tuple
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    x0: np.ndarray
+    p0: np.ndarray
+    unpack: ca.Function
+    g_blocks: dict
+
+    @property
+    def n_variables(self) -> int:
+        """Size of the decision vector."""
+        return int(self.lbx.size)
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of constraints (equalities and inequalities)."""
+        return int(self.lbg.size)
+
+    def pack(self, Zn: np.ndarray, Zc: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """Scaled decision vector from physical ``Zn`` (n_z, N+1), ``Zc`` (n_z, N d), ``W``."""
+        zs = self.model.z_scale[:, None]
+        ws = self.model.w_scale[:, None]
+        return np.concatenate([
+            (np.asarray(Zn) / zs).ravel(order="F"),
+            (np.asarray(Zc) / zs).ravel(order="F"),
+            (np.asarray(W) / ws).ravel(order="F"),
+        ])
+
+    def set_parameters(self, *, friction: float | None = None, eps_dw: float | None = None,
+                       nominal_time: float | None = None) -> None:
+        """Change parameter values (no rebuild)."""
+        if friction is not None:
+            self.p0[0] = friction
+        if eps_dw is not None:
+            self.p0[1] = eps_dw
+        if nominal_time is not None:
+            self.p0[3] = nominal_time
+
+
+_NLP_CACHE: dict[tuple, tuple] = {}
+
+
+def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
+                  regularisation: float) -> tuple:
+    """MX expressions of the NLP (cached per structure)."""
+    key = (id(model), col.scheme, col.degree, N, closed, float(regularisation))
+    hit = _NLP_CACHE.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1:]
+    nz, nw, d = model.n_z, model.n_w, col.degree
+    n_v = nz * (N + 1) + nz * N * d + nw * N
+    v = ca.MX.sym("v", n_v)
+    i0, i1 = nz * (N + 1), nz * (N + 1) + nz * N * d
+    Zn = ca.reshape(v[:i0], nz, N + 1)
+    Zc = ca.reshape(v[i0:i1], nz, N * d)
+    Wv = ca.reshape(v[i1:], nw, N)
+    n_p = 4 + N * d + 1
+    p = ca.MX.sym("p", n_p)
+    lam_eps, h, T_nom = p[0:2], p[2], p[3]
+    kap_c = ca.reshape(p[4:4 + N * d], d, N)
+    kap_0 = p[4 + N * d]
+
+    interval = _interval_function(model, col)
+    F = interval.map(N)
+    out = F(z0=Zn[:, :N], Zc=Zc, w=Wv, kappa=kap_c, p=lam_eps, h=h)
+    g_def = ca.vec(out["defect"])
+    g_con = ca.vec(Zn[:, 1:] - out["z_end"])
+    g_path = ca.vec(out["path"])
+    zs = ca.DM(model.z_scale)
+    if closed:
+        g_bnd = Zn[:, N] - Zn[:, 0]
+    else:
+        g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, lam_eps)
+    J = ca.sum2(out["q"]) / T_nom
+    if regularisation > 0:
+        J = J + regularisation * ca.sum2(out["reg"]) / (N * h)
+    g = ca.vertcat(g_def, g_con, g_path, g_bnd)
+    sizes = [g_def.numel(), g_con.numel(), g_path.numel(), g_bnd.numel()]
+    off = np.cumsum([0, *sizes])
+    blocks = {k: slice(int(off[i]), int(off[i + 1]))
+              for i, k in enumerate(("defect", "continuity", "path", "boundary"))}
+    W_phys = Wv * ca.DM(model.w_scale)
+    unpack = ca.Function("unpack", [v], [Zn * zs, Zc * zs, W_phys], ["v"], ["Zn", "Zc", "W"])
+    nlp = {"x": v, "p": p, "f": J, "g": g}
+    _NLP_CACHE.clear()  # keep one structure: the MX graphs are large
+    _NLP_CACHE[key] = (model, nlp, blocks, unpack, key)
+    return nlp, blocks, unpack, key
+
+
+def _interval_function(model: OcpModel, col: Collocation) -> ca.Function:
+    """``"interval"``: collocation defects, end state, time and path constraints of one
+    interval, in scaled variables (SX; called through ``map``)."""
+    nz, nw, d = model.n_z, model.n_w, col.degree
+    zs = ca.DM(model.z_scale)
+    ws = ca.DM(model.w_scale)
+    z0 = ca.SX.sym("z0", nz)
+    Zc = ca.SX.sym("Zc", nz, d)
+    w = ca.SX.sym("w", nw)
+    kap = ca.SX.sym("kappa", d)
+    p = ca.SX.sym("p", 2)
+    h = ca.SX.sym("h")
+    Z = ca.horzcat(z0, Zc)
+    defects, paths = [], []
+    q = 0
+    for j in range(d):
+        dz = sum(col.C[r, j] * Z[:, r] for r in range(d + 1)) / h
+        f, Sf, path = model.rhs(Zc[:, j] * zs, w * ws, kap[j], p)
+        defects.append(dz - f / zs)
+        paths.append(path)
+        q = q + col.B[j] * Sf
+    z_end = sum(col.D[r] * Z[:, r] for r in range(d + 1))
+    reg = ca.sumsqr(w) / nw
+    return ca.Function(
+        "interval", [z0, Zc, w, kap, p, h],
+        [ca.vertcat(*defects), z_end, h * q, ca.vertcat(*paths), h * reg],
+        ["z0", "Zc", "w", "kappa", "p", "h"], ["defect", "z_end", "q", "path", "reg"],
+    )
+
+
+def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
+                  friction: float = 1.0) -> OcpProblem:
+    """Transcribe the minimum-time problem on ``track`` (direct collocation in ``s``).
+
+    Parameters
+    ----------
+    model : OcpModel
+        From :func:`build_ocp_model`.
+    track : Track
+        Centreline, curvature and widths (open or closed).
+    settings : TransientSettings
+        Mesh step, collocation degree and scheme, boundary conditions, ``eps_dw``,
+        ``regularisation``, ``nominal_time``.
+    guess : dict
+        ``Zn`` (n_z, N+1), ``Zc`` (n_z, N d), ``W`` (n_w, N) physical values on this mesh and
+        ``time`` [s] (see :mod:`lsd_ocp.ocp.guess`; :func:`mesh` gives the mesh).
+    friction : float
+        Road friction scale lambda_mu (Sec 7.3.1).
+
+    Returns
+    -------
+    OcpProblem
+        Objective: time / nominal time (Eq 7.22 by collocation quadrature) plus the optional
+        rate regularisation.  Constraints: collocation defects, continuity, path constraints
+        at every collocation point (power <= P_max, Eq 7.12; front and rear axle within the
+        track edges, Eq 7.15-7.16), and the boundary conditions (closed: ``z(L) = z(0)``;
+        open: loads start quasi-static, plus the 'given' bounds).
+    """
+    col = collocation(settings.degree, settings.scheme)
+    closed = bool(track.closed)
+    s_nodes, s_c, h = mesh(track, settings)
+    N = s_nodes.size - 1
+    d = col.degree
+    nlp, blocks, unpack, key = _symbolic_nlp(model, col, N, closed, settings.regularisation)
+    nw = model.n_w
+
+    zl = model.z_lb / model.z_scale
+    zu = model.z_ub / model.z_scale
+    lb_n = np.tile(zl[:, None], (1, N + 1))
+    ub_n = np.tile(zu[:, None], (1, N + 1))
+    if not closed and settings.initial == "given":
+        U0 = settings.initial_speed if settings.initial_speed is not None else guess["Zn"][0, 0]
+        for name, val in (("U", U0), ("V", 0.0), ("r", 0.0), ("psi", 0.0),
+                          ("n", settings.initial_offset)):
+            i = model.index(name)
+            lb_n[i, 0] = ub_n[i, 0] = val / model.z_scale[i]
+    lbx = np.concatenate([lb_n.ravel(order="F"), np.tile(zl, N * d), -np.ones(nw * N)])
+    ubx = np.concatenate([ub_n.ravel(order="F"), np.tile(zu, N * d), np.ones(nw * N)])
+
+    s_flat = s_c.ravel()  # interval-major, as the mapped path output
+    wl = track.width_left_at(s_flat)
+    wr = track.width_right_at(s_flat)
+    lb_path = np.stack([np.full_like(s_flat, -np.inf), -wl, -wl]).ravel(order="F")
+    ub_path = np.stack([np.ones_like(s_flat), wr, wr]).ravel(order="F")
+    n_def = blocks["defect"].stop - blocks["defect"].start
+    n_con = blocks["continuity"].stop - blocks["continuity"].start
+    n_bnd = blocks["boundary"].stop - blocks["boundary"].start
+    lbg = np.concatenate([np.zeros(n_def + n_con), lb_path, np.zeros(n_bnd)])
+    ubg = np.concatenate([np.zeros(n_def + n_con), ub_path, np.zeros(n_bnd)])
+
+    kap_c = track.kappa_at(s_c).T.ravel(order="F")  # (d, N) column-major = interval-major
+    T_nom = settings.nominal_time or float(guess.get("time", N * h / 30.0))
+    p0 = np.concatenate([[friction, settings.eps_dw, h, T_nom], kap_c,
+                         [float(track.kappa_at(0.0))]])
+    prob = OcpProblem(
+        model=model, colloc=col, N=N, h=h, s_nodes=s_nodes, s_colloc=s_c, closed=closed,
+        nlp=nlp, key=key, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.zeros(lbx.size), p0=p0,
+        unpack=unpack, g_blocks=blocks,
+    )
+    x0 = prob.pack(guess["Zn"], guess["Zc"], guess["W"])
+    prob.x0 = np.clip(x0, lbx, ubx)
+    return prob
+
+
+def mesh(track: Any, settings: Any) -> tuple[np.ndarray, np.ndarray, float]:
+    """Uniform mesh on ``track``: nodes (N+1,), collocation points (N, d) [m] and the step."""
+    col = collocation(settings.degree, settings.scheme)
+    L = float(track.length)
+    step = settings.mesh_step(bool(track.closed))
+    N = max(2, int(np.ceil(L / step - 1e-9)))
+    h = L / N
+    s_nodes = np.linspace(0.0, L, N + 1)
+    s_c = s_nodes[:-1, None] + h * col.tau[None, :]
+    return s_nodes, s_c, h

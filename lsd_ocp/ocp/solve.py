@@ -1,0 +1,173 @@
+"""Solve an :class:`~lsd_ocp.ocp.problem.OcpProblem` with IPOPT (exact Hessian, MUMPS).
+
+The solver (``nlpsol`` with ``expand=True``: the MX graph with the mapped SX model is expanded
+to one SX graph before the derivatives are generated) is built once per problem structure and
+cached within the process, so a re-solve after a parameter change (friction, ``eps_dw``)
+costs only the IPOPT iterations.
+
+Threads: the OpenBLAS bundled with CasADi (used by MUMPS) is limited to one thread before
+each solve (``openblas_set_num_threads(1)`` through ctypes; ``OMP_NUM_THREADS=1`` is also set
+for processes that import this module before CasADi).  Several BLAS threads add system time
+without speeding up these banded KKT systems (issue 5's measurements), and made the iteration
+count vary from run to run here.  ``LSD_OCP_BLAS_THREADS`` overrides the count.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import ctypes
+import functools
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["SolveOutcome", "build_solver", "clear_cache", "limit_blas_threads", "solve"]
+
+#: IPOPT return statuses that count as converged.
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+_SOLVERS: dict[tuple, tuple[ca.Function, float]] = {}
+
+
+@dataclass
+class SolveOutcome:
+    """What one IPOPT run returned.
+
+    Attributes
+    ----------
+    v : numpy.ndarray
+        Scaled decision vector at the last iterate.
+    lam_x, lam_g : numpy.ndarray
+        Multipliers (for warm starts).
+    f : float
+        Objective.
+    converged : bool
+        IPOPT status in :data:`CONVERGED`.
+    status : str
+        IPOPT ``return_status``.
+    iterations : int
+        IPOPT iterations.
+    solve_time : float
+        Wall time of the solve [s].
+    build_time : float
+        Wall time to build the solver [s] (0 when it came from the cache).
+    stats : dict
+        CasADi/IPOPT statistics (timings per function, call counts).
+    """
+
+    v: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    f: float
+    converged: bool
+    status: str
+    iterations: int
+    solve_time: float
+    build_time: float
+    stats: dict = field(default_factory=dict)
+
+
+@functools.cache
+def limit_blas_threads() -> bool:
+    """Limit CasADi's bundled OpenBLAS to ``LSD_OCP_BLAS_THREADS`` (default 1) threads.
+
+    Returns True when the library was found and set.
+    """
+    n = int(os.environ.get("LSD_OCP_BLAS_THREADS", "1"))
+    from pathlib import Path
+
+    for lib in sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas*")):
+        try:
+            handle = ctypes.CDLL(str(lib))
+            handle.openblas_set_num_threads(ctypes.c_int(n))
+            return True
+        except (OSError, AttributeError):
+            continue
+    return False
+
+
+def _options(ipopt: Any) -> dict:
+    opts = {
+        "expand": os.environ.get("OCP_EXPAND", "1") == "1",
+        "print_time": False,
+        "ipopt": {
+            "hessian_approximation": "exact",
+            "linear_solver": ipopt.linear_solver,
+            "mu_strategy": ipopt.mu_strategy,
+            "max_iter": int(ipopt.max_iter),
+            "tol": float(ipopt.tol),
+            "acceptable_tol": float(ipopt.acceptable_tol),
+            "acceptable_iter": 10,
+            "print_level": int(ipopt.print_level),
+            "sb": "yes",
+            "print_timing_statistics": "yes" if ipopt.print_timing_statistics else "no",
+            "bound_relax_factor": 1e-8,
+        },
+    }
+    return opts
+
+
+def build_solver(problem: Any, ipopt: Any) -> tuple[ca.Function, float]:
+    """The IPOPT ``nlpsol`` of ``problem`` (cached by structure and options) and its build
+    time [s] (0 from the cache)."""
+    key = (problem.key, ipopt.model_dump_json())
+    hit = _SOLVERS.get(key)
+    if hit is not None:
+        return hit[0], 0.0
+    t0 = time.perf_counter()
+    solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt))
+    dt = time.perf_counter() - t0
+    _SOLVERS.clear()  # one structure at a time: built solvers hold large SX graphs
+    _SOLVERS[key] = (solver, dt)
+    return solver, dt
+
+
+def clear_cache() -> None:
+    """Forget the built solvers."""
+    _SOLVERS.clear()
+
+
+def solve(problem: Any, ipopt: Any, *, x0: np.ndarray | None = None,
+          lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None) -> SolveOutcome:
+    """Run IPOPT on ``problem`` from ``x0`` (default ``problem.x0``) with ``problem.p0``.
+
+    The status is reported as IPOPT gives it; nothing is raised on failure (the caller decides:
+    the transient job writes the file marked unconverged, then raises ``SolverError``).
+    """
+    limit_blas_threads()
+    solver, build_time = build_solver(problem, ipopt)
+    args = {
+        "x0": problem.x0 if x0 is None else x0,
+        "p": problem.p0,
+        "lbx": problem.lbx,
+        "ubx": problem.ubx,
+        "lbg": problem.lbg,
+        "ubg": problem.ubg,
+    }
+    if lam_x0 is not None:
+        args["lam_x0"] = lam_x0
+    if lam_g0 is not None:
+        args["lam_g0"] = lam_g0
+    t0 = time.perf_counter()
+    sol = solver(**args)
+    dt = time.perf_counter() - t0
+    stats = dict(solver.stats())
+    status = str(stats.get("return_status", "unknown"))
+    return SolveOutcome(
+        v=np.array(sol["x"], dtype=float).ravel(),
+        lam_x=np.array(sol["lam_x"], dtype=float).ravel(),
+        lam_g=np.array(sol["lam_g"], dtype=float).ravel(),
+        f=float(sol["f"]),
+        converged=status in CONVERGED,
+        status=status,
+        iterations=int(stats.get("iter_count", -1)),
+        solve_time=dt,
+        build_time=build_time,
+        stats={k: v for k, v in stats.items() if isinstance(v, int | float | str | bool)},
+    )
