@@ -12,10 +12,11 @@ in rad).  ``lsd-ocp check`` prints the resolved SI values with their units.
 
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 #: Strings with these endings, anywhere in a YAML file, are paths relative to that file.
 PATH_SUFFIXES = (".yaml", ".yml", ".tir", ".csv")
@@ -33,3 +34,13 @@ NonNegativeFloat = Annotated[float, Field(ge=0.0)]
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 #: An existing file, already resolved to an absolute path by the loader.
 FilePath = Path
+
+
+def _strictly_increasing(values: list[float]) -> list[float]:
+    if any(b <= a for a, b in pairwise(values)):
+        raise ValueError("must be strictly increasing")
+    return values
+
+
+#: A list of positive speeds (m/s) in strictly increasing order (GG-V map speeds).
+IncreasingSpeeds = Annotated[list[PositiveFloat], AfterValidator(_strictly_increasing)]

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import math
-from itertools import pairwise
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import IncreasingSpeeds, PositiveFloat, StrictModel
 
 
 class SolverSettings(StrictModel):
@@ -27,7 +26,7 @@ class SolverSettings(StrictModel):
 class GGSettings(StrictModel):
     """How the GG-V map is computed."""
 
-    speeds: list[PositiveFloat] = Field(
+    speeds: IncreasingSpeeds = Field(
         default_factory=lambda: [20.0, 30.0, 40.0, 50.0, 60.0],
         min_length=1,
         description="speeds of the envelopes [m/s] (thesis Table 5.2: 20-60 m/s)",
@@ -48,12 +47,6 @@ class GGSettings(StrictModel):
     )
     solver: SolverSettings = Field(default_factory=SolverSettings)
 
-    @field_validator("speeds")
-    @classmethod
-    def _increasing(cls, v: list[float]) -> list[float]:
-        if any(b <= a for a, b in pairwise(v)):
-            raise ValueError("must be strictly increasing")
-        return v
 
     @property
     def max_sideslip(self) -> float:

@@ -7,12 +7,11 @@ road friction scale of thesis Sec 7.3.1 (``friction``, multiplying both tyre fri
 
 from __future__ import annotations
 
-import itertools
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import IncreasingSpeeds, PositiveFloat, StrictModel
 from lsd_ocp.config.car import CarConfig
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track import TrackSource
@@ -21,7 +20,7 @@ from lsd_ocp.config.track import TrackSource
 class QSSLapSettings(StrictModel):
     """The QSS lap of thesis Sec 5.3: GG-V map speeds and the start of an open track."""
 
-    speeds: list[PositiveFloat] | None = Field(
+    speeds: IncreasingSpeeds | None = Field(
         None,
         description="speeds of the GG-V map used along the lap [m/s]; default: 10 m/s up to "
         "98 % of the rev-limited top speed, in 7 steps",
@@ -31,12 +30,6 @@ class QSSLapSettings(StrictModel):
         None, description="open tracks: speed at the start [m/s]; default: the cornering limit"
     )
 
-    @field_validator("speeds")
-    @classmethod
-    def _increasing(cls, v: list[float] | None) -> list[float] | None:
-        if v is not None and any(b <= a for a, b in itertools.pairwise(v)):
-            raise ValueError("must be strictly increasing")
-        return v
 
 
 class LapConfig(StrictModel):

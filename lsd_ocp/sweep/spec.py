@@ -26,7 +26,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import IncreasingSpeeds, PositiveFloat, StrictModel
 from lsd_ocp.config.loader import Source, _display, load_data, read_yaml, validate
 from lsd_ocp.errors import ConfigError
 
@@ -104,17 +104,11 @@ class GGAreaMetric(StrictModel):
     over the speeds (maximised)."""
 
     type: Literal["gg_area"]
-    speeds: list[PositiveFloat] | None = Field(
+    speeds: IncreasingSpeeds | None = Field(
         None, min_length=1, description="envelope speeds [m/s]; default: the car's gg.speeds")
     points: int = Field(DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope")
     friction: PositiveFloat = Field(1.0, le=2.0, description="road friction scale [-]")
 
-    @field_validator("speeds")
-    @classmethod
-    def _increasing(cls, v: list[float] | None) -> list[float] | None:
-        if v is not None and any(b <= a for a, b in itertools.pairwise(v)):
-            raise ValueError("must be strictly increasing")
-        return v
 
 
 class QSSLapMetric(StrictModel):
@@ -124,15 +118,10 @@ class QSSLapMetric(StrictModel):
     track: dict[str, Any] = Field(description="the track file (a path to a track YAML)")
     points: int = Field(
         DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope of the GG-V map")
-    speeds: list[PositiveFloat] | None = Field(
+    speeds: IncreasingSpeeds | None = Field(
         None, min_length=2,
         description="GG-V map speeds [m/s]; default: the track file's qss.speeds, else 7 "
         "speeds from 10 m/s to 98 % of the rev-limited top speed")
-
-    @field_validator("speeds")
-    @classmethod
-    def _increasing(cls, v: list[float] | None) -> list[float] | None:
-        return GGAreaMetric._increasing(v)
 
 
 class TransientMetric(StrictModel):
