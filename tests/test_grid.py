@@ -1,6 +1,6 @@
 """Feasibility grid inside the GG envelope and the handling maps on it (thesis Sec 6.1-6.5).
 
-Runtime: about 10 s (one 20 m/s envelope of 25 points per car, grids of 1.5 m/s^2).
+Runtime: about 13 s (one 20 m/s envelope of 25 points per car, grids of 1.5 m/s^2).
 """
 
 from __future__ import annotations
@@ -13,15 +13,18 @@ from lsd_ocp import results
 from lsd_ocp.config.handling import HandlingSettings, Weights
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import build_models, load_car
-from lsd_ocp.jobs.handling import check_grid_step, grid_group
+from lsd_ocp.jobs.handling import check_grid_step, grid_group, phases_group
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import (
     handling_maps,
     handling_optimal_active,
     phase_table,
+    point_metrics,
+    reference_bandwidth,
     weights,
 )
+from lsd_ocp.qss.linear import freq_response
 
 U = 20.0
 STEP = 1.5
@@ -110,17 +113,61 @@ def test_stability_falls_under_combined_braking_and_cornering(plate):
     assert row[-1] > row[0]
 
 
+def _lin_index(grid, i: int, j: int) -> int:
+    """Index of grid point (i, j) in HandlingMaps.A / .B (the feasible points in C order)."""
+    flat = np.ravel_multi_index((i, j), grid.feasible.shape)
+    assert grid.feasible[i, j]
+    return int(np.searchsorted(np.flatnonzero(grid.feasible), flat))
+
+
 def test_normalised_bandwidth_and_understeer(plate):
     # Sec 6.3.3: normalised by the value at ax = ay = 0; Eq 6.32-6.33 at ay = 0 is ~0.
-    car, _, _, _, grid, maps = plate
+    car, _, fs, _, grid, maps = plate
     i0 = int(np.argmin(np.abs(grid.ax)))
     assert maps.maps["yaw_bandwidth_norm"][i0, 0] == pytest.approx(1.0)
-    assert maps.bandwidth_ref > 0
+    # the reference from the grid equals a cold solve of ax = ay = 0 (reference_bandwidth), and
+    # there |H| is 1/sqrt(2) rad/s/rad by the direct solve of (sI - A) x = B_tf (Eq 6.31)
+    assert reference_bandwidth(fs, U, HS) == pytest.approx(maps.bandwidth_ref, rel=1e-6)
+    k0 = _lin_index(grid, i0, 0)
+    c = np.zeros(maps.A.shape[1])
+    c[1] = 1.0
+    H = freq_response(maps.A[k0:k0 + 1], maps.B[k0:k0 + 1, :, 0], c, [maps.bandwidth_ref])
+    assert abs(H[0, 0]) == pytest.approx(1 / np.sqrt(2), rel=1e-6)
     ua = maps.maps["understeer_angle"][:, 0]
     assert np.nanmax(np.abs(ua)) < 1e-4  # straight line: no steer, no yaw rate
     expect = maps.maps["yaw_bandwidth"] / maps.bandwidth_ref
     assert np.allclose(maps.maps["yaw_bandwidth_norm"], expect, equal_nan=True)
     del car
+
+
+def test_bandwidth_map_follows_sec_6_3_3(plate):
+    # Sec 6.3.3 / Fig 6.12 (20 m/s, plate LSD): the normalised bandwidth peaks above 1 (about
+    # 1.1) under heavy straight-line braking, falls as lateral acceleration is added while
+    # braking, is lower under drive, and diminishes (to about 0.3) at the lateral limit.
+    _, _, _, _, grid, maps = plate
+    bn, f = maps.maps["yaw_bandwidth_norm"], grid.feasible
+    heavy = np.nonzero(grid.ax <= -0.5 * abs(grid.ax.min()))[0]
+    assert heavy.size >= 3 and f[heavy, 0].all()
+    assert np.all(bn[heavy, 0] > 1.0) and np.max(bn[heavy, 0]) < 1.3
+    for i in heavy:  # along each heavy braking row the bandwidth falls with ay
+        row = bn[i][f[i] & np.isfinite(bn[i])]
+        assert row.size >= 4 and np.all(np.diff(row) < 0)
+    drive = np.nonzero(grid.ax > 0)[0]
+    assert drive.size and np.all(bn[drive, 0] < 1.0)
+    # lateral limit at light ax: the last feasible point of each row with |ax| <= 3 m/s^2.
+    # Where no bandwidth exists the gain must stay below 1/sqrt(2) at every frequency.
+    c = np.zeros(maps.A.shape[1])
+    c[1] = 1.0
+    freqs = np.logspace(-2, np.log10(HS.freq_max), 400)
+    for i in np.nonzero(np.abs(grid.ax) <= 3.0)[0]:
+        j = int(np.nonzero(f[i])[0][-1])
+        assert grid.ay[j] >= 12.0
+        if np.isfinite(bn[i, j]):
+            assert bn[i, j] < 0.5
+        else:
+            k = _lin_index(grid, i, j)
+            H = freq_response(maps.A[k:k + 1], maps.B[k:k + 1, :, 0], c, freqs)
+            assert np.abs(H).max() < 1 / np.sqrt(2)
 
 
 def test_grid_group_round_trip(plate, tmp_path):
@@ -143,29 +190,72 @@ def test_bad_grid_steps(bad):
         check_grid_step(bad)
 
 
-def test_phase_table_braking_setups_a_b():
+def _solver(diff_file) -> FeasibilitySolver:
+    """Feasibility solver of the RWD car with the differential ``diff_file`` (no envelope)."""
+    vm, tyre = build_models(load_car(CONFIGS / "rwd_touring_car.yaml", diff_file).car)
+    return FeasibilitySolver(vm, tyre)
+
+
+def test_phase_table_braking_setups_a_b(tmp_path):
     # Table 6.6 (20 m/s) compares setups A (60/60 deg ramps) and B (30/40 deg) at the braking
-    # point ax = -11.0, ay = 5.2 m/s^2 and finds B more stable (Re(lambda) 0.91 vs 1.67).  In
-    # lsd-ocp's model both setups hold the rear axle locked there (|dw| below the 0.1 rad/s
-    # lock threshold of Sec 4.1.7), because the coast ramp is fed by the rear brake torque
-    # (Eq 3.3-3.4); their trims then coincide and the thesis' gap is NOT reproduced (see
-    # docs/handling.md).  What the model must still show: B carries at least A's understeer
-    # moment, locks tighter, and is as stable as A to within 1 %.
+    # point ax = -11.0, ay = 5.2 m/s^2 and finds B more stable (Re(lambda) 0.91 vs 1.67).  Two
+    # setups can only differ there if a clutch slips: a locked axle fixes the trim whatever the
+    # capacity.  In lsd-ocp's model (Ch. 3 equations with the Table 3.5/3.7 geometry, coast input
+    # = rear brake torque, Eq 3.3-3.4) both shipped setups hold the axle locked: A's coast
+    # capacity is about 2.8x the bias the axle needs.  Their trims coincide and the thesis' gap is
+    # NOT reproduced (docs/handling.md lists the evidence that the thesis' vehicle-level capacity
+    # was several times lower).  Checked here: (1) the equality and its cause (both locked, B
+    # tighter, B at least A's understeer moment); (2) the thesis' mechanism: with A's coast
+    # capacity cut below the need (a what-if, not a thesis reading: 4 friction faces instead of
+    # 16, i.e. nabla_r / 4), A slips and B is the more stable setup, as in Table 6.6.
     _, _, fa, gga = _setup("plate_setup_a.yaml")
-    _, _, fb, _ = _setup("plate_setup_b.yaml")
+    fb = _solver(CONFIGS / "diffs" / "plate_setup_b.yaml")
     pts = [("braking", -11.0, 5.2)]  # Table 6.6 braking point
     assert gga.contains(U, -11.0, 5.2)
     ra = phase_table(fa, "A", U, pts, HS)
     rb = phase_table(fb, "B", U, pts, HS)
     assert np.isfinite(ra.eig_max[0]) and np.isfinite(rb.eig_max[0])
+    for r in (ra, rb):  # locked (Sec 4.1.7 threshold), the need below the capacity
+        assert abs(r.dw[0]) < 0.1 and r.T_lock[0] < r.T_cap[0]
+    assert abs(rb.dw[0]) < abs(ra.dw[0])
     assert rb.eig_max[0] == pytest.approx(ra.eig_max[0], rel=0.01)
     assert rb.N_diff[0] <= ra.N_diff[0] < 0  # understeer moment under braking, B >= A
-    dws = []
-    for fs in (fa, fb):
-        sol = fs.solve_point(U, -11.0, 5.2)
-        _, x, _, _ = fs.point_values(sol, U, -11.0, 5.2)
-        dws.append(abs(x[5] - x[6]))
-    assert dws[1] < dws[0] < 0.1
+
+    text = (CONFIGS / "diffs" / "plate_setup_a.yaml").read_text()
+    assert "friction_faces: 16" in text
+    (tmp_path / "a_quarter.yaml").write_text(text.replace("friction_faces: 16",
+                                                          "friction_faces: 4"))
+    rq = phase_table(_solver(tmp_path / "a_quarter.yaml"), "A/4", U, pts, HS)
+    assert abs(rq.dw[0]) > 0.1  # slipping: the clutch carries its full capacity
+    assert rq.T_lock[0] == pytest.approx(rq.T_cap[0], rel=1e-3)
+    assert rq.T_cap[0] < ra.T_lock[0]  # below the need of the locked axle
+    assert rb.eig_max[0] < rq.eig_max[0]  # Table 6.6's order: B more stable under braking
+    assert rb.N_diff[0] < rq.N_diff[0] < 0  # B carries the larger understeer moment (Sec 6.4.1)
+
+    # HDF5 group ``phases`` (run_phases): the clutch state round-trips with its units
+    back = results.read(results.write(tmp_path / "ph.h5", results.ResultFile(
+        kind="phases", groups={"phases": phases_group([ra, rb, rq])})))
+    g = back.groups["phases"]
+    for name, unit in (("T_cap", "N m"), ("T_lock", "N m"), ("dw", "rad/s"), ("eig_max", "1/s"),
+                       ("yaw_bandwidth_norm", "1")):
+        assert g[name].units == unit
+    for name in ("T_cap", "T_lock", "dw"):
+        assert np.array_equal(g[name].data[:, 0], [getattr(r, name)[0] for r in (ra, rb, rq)])
+    assert list(g["setup"].data) == ["A", "B", "A/4"]
+
+
+def test_phase_point_reached_by_continuation():
+    # Setup C at 60 m/s, light drive near the lateral limit (ax = 0.79, ay = 9.05 m/s^2, 0.9 of
+    # the envelope edge): IPOPT does not reach it from the cold guess, the walk in from
+    # ax = ay = 0 does.  C's drive negative preload (225 Nm) is below the input torque there, so
+    # B and C both hold the axle locked and must share the trim and its eigenvalue.
+    rc = point_metrics(_solver(CONFIGS / "diffs" / "plate_setup_c.yaml"), 60.0, 0.79, 9.05, HS)
+    rb = point_metrics(_solver(CONFIGS / "diffs" / "plate_setup_b.yaml"), 60.0, 0.79, 9.05, HS)
+    assert rc["ok"] and rb["ok"]
+    assert abs(rc["dw"]) < 0.1 and abs(rb["dw"]) < 0.1
+    assert rc["T_cap"] < rb["T_cap"]  # the negative preload lowers C's drive capacity
+    assert rc["eig_max"] == pytest.approx(rb["eig_max"], rel=0.01)
+    assert rc["T_lock"] == pytest.approx(rb["T_lock"], rel=0.01)
 
 
 def test_weights_eq_6_38_6_39():
@@ -200,3 +290,19 @@ def test_handling_optimal_active_beats_fixed_pressures():
             ws, wa = weights(grid.ay[j], ay_max, hs.weights)
             f = r["yaw_bandwidth_norm"] if np.isfinite(r["yaw_bandwidth_norm"]) else 0.0
             assert opt.maps["objective"][i, j] <= ws * r["eig_max"] - wa * f + 1e-9
+
+
+def test_phases_pairs_differential_files_with_the_car_before_them():
+    """`gg CAR.yaml A.yaml B.yaml --phases`: each differential file replaces the car's
+    differential; car files on their own are setups; a leading differential file is refused."""
+    from lsd_ocp.errors import InputError
+    from lsd_ocp.jobs.handling import pair_setups
+
+    car = CONFIGS / "rwd_touring_car.yaml"
+    fwd = CONFIGS / "fwd_touring_car.yaml"
+    a, b = CONFIGS / "diffs" / "plate_setup_a.yaml", CONFIGS / "diffs" / "plate_setup_b.yaml"
+    assert pair_setups([car, a, b]) == [(car, a), (car, b)]
+    assert pair_setups([car, fwd]) == [(car, None), (fwd, None)]
+    assert pair_setups([car, a, fwd]) == [(car, a), (fwd, None)]
+    with pytest.raises(InputError, match="needs a car config before it"):
+        pair_setups([a, car])

@@ -137,33 +137,70 @@ def test_jacobian_matches_finite_differences(open_car):
     assert np.allclose(A[0], Afd, rtol=1e-5, atol=1e-4 * np.abs(Afd).max())
 
 
-def test_bandwidth_first_order_closed_form():
-    # For H(s) = k / (1 + s T) the -3 dB bandwidth is 1 / (2 pi T) exactly.
-    T = np.array([0.05, 0.2, 1.0])
-    N = len(T)
+def _first_order(K: np.ndarray, tau: np.ndarray):
+    """(A, B) of H(s) = K / (tau s + 1) in state 1 (the "yaw rate"), beside a fast mode."""
+    N = len(K)
     A = np.zeros((N, 2, 2))
     B = np.zeros((N, 2, 1))
-    A[:, 1, 1] = -1.0 / T
+    A[:, 1, 1] = -1.0 / tau
     A[:, 0, 0] = -50.0  # an unrelated fast mode
-    B[:, 1, 0] = 3.0 / T
+    B[:, 1, 0] = K / tau
+    return A, B
+
+
+def test_bandwidth_first_order_closed_form():
+    # Sec 6.3.3: the bandwidth is where the gain reaches the absolute level 1/sqrt(2) rad/s/rad.
+    # For H(s) = K / (tau s + 1), |H(j w)|^2 = K^2 / (1 + w^2 tau^2) = 1/2 gives
+    # f = sqrt(2 K^2 - 1) / (2 pi tau) for K > 1/sqrt(2); below that there is no crossing (NaN).
+    # K = 1 is the relative -3 dB point 1 / (2 pi tau); the other gains tell the two apart.
+    K = np.array([1.0, 3.0, 6.0, 0.8, 0.7, 0.2])
+    tau = np.array([0.05, 0.2, 1.0, 0.1, 0.1, 0.1])
+    A, B = _first_order(K, tau)
     bw, h0 = yaw_bandwidth(A, B, f_min=1e-3, f_max=100.0, n_freq=60)
-    assert bw == pytest.approx(1.0 / (2 * np.pi * T), rel=1e-9)
-    assert h0 == pytest.approx(3.0, rel=1e-12)
+    assert h0 == pytest.approx(K, rel=1e-12)
+    f = np.sqrt(2 * K[:4] ** 2 - 1) / (2 * np.pi * tau[:4])
+    assert bw[:4] == pytest.approx(f, rel=1e-9)
+    assert bw[0] == pytest.approx(1.0 / (2 * np.pi * tau[0]), rel=1e-9)
+    assert bw[1] > 2.0 / (2 * np.pi * tau[1])  # well above the relative -3 dB frequency
+    assert np.all(np.isnan(bw[4:]))  # K < 1/sqrt(2): the gain never reaches the level
+    # another level: |H| = 1 at f = sqrt(K^2 - 1) / (2 pi tau)
+    bw1, _ = yaw_bandwidth(A[1:3], B[1:3], f_min=1e-3, f_max=100.0, level=1.0)
+    assert bw1 == pytest.approx(np.sqrt(K[1:3] ** 2 - 1) / (2 * np.pi * tau[1:3]), rel=1e-9)
 
 
-def test_bandwidth_second_order_and_no_crossing():
-    # Second-order H = wn^2 / (s^2 + 2 z wn s + wn^2): the -3 dB frequency is
-    # wn sqrt(1 - 2z^2 + sqrt((1 - 2z^2)^2 + 1)) (standard result).  A pure integrator-like
-    # slow pole beyond f_max gives no crossing -> NaN.
-    wn, z = 12.0, 0.3
-    A = np.array([[[0.0, 1.0], [-(wn**2), -2 * z * wn]], [[-1e-4, 0.0], [0.0, -1e-4]]])
-    B = np.array([[[0.0], [wn**2]], [[0.0], [1e-4]]])
+def test_bandwidth_above_the_range_or_singular_is_nan():
+    # |H| still above the level at f_max (crossing at 2.3 kHz), a singular A (pure integrator)
+    # and a non-finite A give NaN; the finite neighbours in the same batch are unaffected.
+    A, B = _first_order(np.array([100.0, 3.0, 3.0, 3.0]), np.array([1e-2, 0.2, 0.2, 0.2]))
+    A[2, 1, 1] = 0.0  # integrator: A singular, no static gain
+    A[3, 0, 1] = np.nan
+    bw, h0 = yaw_bandwidth(A, B, f_min=0.01, f_max=100.0)
+    assert np.isnan(bw[0]) and h0[0] == pytest.approx(100.0)
+    assert bw[1] == pytest.approx(np.sqrt(17.0) / (2 * np.pi * 0.2), rel=1e-9)
+    assert np.isnan(bw[2]) and np.isnan(h0[2])
+    assert np.isnan(bw[3]) and np.isnan(h0[3])
+
+
+def test_bandwidth_second_order_and_resonance():
+    # H = K wn^2 / (s^2 + 2 z wn s + wn^2): with x = (w / wn)^2, |H|^2 = 1/2 is
+    # x^2 - 2 q x + 1 - 2 K^2 = 0, q = 1 - 2 z^2, so the falling crossing is
+    # x = q + sqrt(q^2 + 2 K^2 - 1).  With K < 1/sqrt(2) and a light damping the resonance lifts
+    # |H| above the level between two crossings: the bandwidth is the falling one (the lowest
+    # frequency where |H| goes from above the level to below it), not the rising one.
+    wn = 12.0
+    cases = [(1.0, 0.3), (4.0, 0.7), (0.5, 0.1)]
+    A = np.array([[[0.0, 1.0], [-(wn**2), -2 * z * wn]] for _, z in cases])
+    B = np.array([[[0.0], [K * wn**2]] for K, _ in cases])
     bw, _ = yaw_bandwidth(A, B, steer_col=0, yaw_row=0, f_min=0.01, f_max=100.0)
-    q = 1 - 2 * z**2
-    assert bw[0] == pytest.approx(wn * np.sqrt(q + np.sqrt(q**2 + 1)) / (2 * np.pi), rel=1e-8)
-    assert np.isnan(bw[1])  # pole at 1.6e-5 Hz: already 3 dB down at f_min, no crossing
-    H = freq_response(A[:1], B[:1, :, 0], np.array([1.0, 0.0]), np.array([0.0, bw[0]]))
-    assert abs(H[0, 1]) == pytest.approx(abs(H[0, 0]) / np.sqrt(2), rel=1e-8)
+    for (K, z), b in zip(cases, bw, strict=True):
+        q = 1 - 2 * z**2
+        disc = q**2 + 2 * K**2 - 1
+        assert b == pytest.approx(wn * np.sqrt(q + np.sqrt(disc)) / (2 * np.pi), rel=1e-8)
+    x_rise = q - np.sqrt(disc)  # last case: the rising crossing exists below the answer
+    assert 0 < x_rise and wn * np.sqrt(x_rise) / (2 * np.pi) < bw[2]
+    # the modal evaluation agrees with the direct solve of (sI - A) x = b at the crossing
+    H = freq_response(A, B[:, :, 0], np.array([1.0, 0.0]), bw)
+    assert np.abs(np.diag(H)) == pytest.approx(np.full(3, 1 / np.sqrt(2)), rel=1e-8)
 
 
 def test_dominant_eig_and_understeer():

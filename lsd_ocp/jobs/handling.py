@@ -157,7 +157,8 @@ def grid_group(maps: list[HandlingMaps], name: str = "grid") -> tuple[dict, dict
         "N_diff": "differential yaw moment, Eq 6.7 (SAE: > 0 oversteer in a right turn)",
         "T_lock": "|T_left - T_right| (full difference)",
         "eig_max": "largest real part of the eigenvalues of A_j (Eq 6.24)",
-        "yaw_bandwidth": "steer -> yaw-rate -3 dB frequency (Sec 6.3.3); NaN: no crossing",
+        "yaw_bandwidth": "frequency where the steer -> yaw-rate gain falls through 1/sqrt(2) "
+                         "rad/s/rad (Sec 6.3.3); NaN: no crossing in the frequency range",
         "yaw_bandwidth_norm": "yaw_bandwidth / its value at ax = ay = 0 at the same speed",
         "understeer_angle": "delta - l r / U (Eq 6.32-6.33), > 0 understeer",
         "yaw_gain": "static steer -> yaw-rate gain |H(0)|",
@@ -178,7 +179,8 @@ def grid_group(maps: list[HandlingMaps], name: str = "grid") -> tuple[dict, dict
         "grid_step": step,
         "n_points": int(inside.sum()),
         "n_feasible": int(feasible.sum()),
-        "bandwidth_definition": "|H(j 2 pi f)| = |H(0)| / sqrt(2), first crossing",
+        "bandwidth_definition": "|H(j 2 pi f)| = 1/sqrt(2) rad/s/rad (absolute), lowest "
+                                "downward crossing",
     }
     return group, attrs
 
@@ -268,6 +270,68 @@ def compute_phases(
     return rows
 
 
+def _is_differential_file(path: Path) -> bool:
+    """True for a differential config (a mapping with ``type`` and no car sections)."""
+    from lsd_ocp.config.loader import load_data
+
+    data, _ = load_data(path)
+    return isinstance(data, dict) and "type" in data and "vehicle" not in data
+
+
+def pair_setups(configs: list[Path]) -> list[tuple[Path, Path | None]]:
+    """(car, differential) pairs of a ``--phases`` file list.
+
+    A differential file replaces the differential of the car file before it
+    (``gg CAR.yaml A.yaml B.yaml --phases`` compares setups A and B on CAR); a car file that is
+    not followed by differential files is a setup of its own.
+    """
+    pairs: list[tuple[Path, Path | None]] = []
+    car: Path | None = None
+    used = False
+    for c in map(Path, configs):
+        if _is_differential_file(c):
+            if car is None:
+                raise InputError(f"{c}: a differential file needs a car config before it "
+                                 "(lsd-ocp gg CAR.yaml A.yaml B.yaml --phases)")
+            pairs.append((car, c))
+            used = True
+        else:
+            if car is not None and not used:
+                pairs.append((car, None))
+            car, used = c, False
+    if car is not None and not used:
+        pairs.append((car, None))
+    return pairs
+
+
+def phases_group(rows: list[PhaseRow]) -> dict:
+    """The HDF5 group ``phases`` of a four-phase comparison (one row per setup and speed).
+
+    Per (row, phase): ``ax``, ``ay`` [m/s^2], ``eig_max`` [1/s], ``yaw_bandwidth_norm`` [-],
+    ``N_diff`` [N m] and the clutch state ``T_cap``, ``T_lock`` [N m] and ``dw`` [rad/s].
+    """
+    V = results.Var
+    rp = ("row", "phase")
+
+    def arr(name: str) -> np.ndarray:
+        return np.array([getattr(r, name) for r in rows], dtype=float)
+
+    return {
+        "setup": V(np.array([r.setup for r in rows], dtype=object), "1", ("row",)),
+        "speed": V(np.array([r.speed for r in rows]), "m/s", ("row",)),
+        "phase": V(np.array(rows[0].names, dtype=object), "1", ("phase",)),
+        "ax": V(arr("ax"), "m/s^2", rp),
+        "ay": V(arr("ay"), "m/s^2", rp),
+        "eig_max": V(arr("eig_max"), "1/s", rp),
+        "yaw_bandwidth_norm": V(arr("bandwidth_norm"), "1", rp,
+                                "1/sqrt(2) rad/s/rad crossing over its value at ax = ay = 0"),
+        "N_diff": V(arr("N_diff"), "N m", rp),
+        "T_cap": V(arr("T_cap"), "N m", rp, "clutch capacity"),
+        "T_lock": V(arr("T_lock"), "N m", rp, "transmitted |T_left - T_right|"),
+        "dw": V(arr("dw"), "rad/s", rp, "driven-axle wheel-speed difference left - right"),
+    }
+
+
 def run_phases(
     configs: list[Path],
     *,
@@ -281,10 +345,14 @@ def run_phases(
     """
     if not configs:
         raise InputError("--phases: give at least one car config")
-    loaded = [load_car(c) for c in configs]
+    setups = pair_setups(configs)
+    loaded = [load_car(car, diff) for car, diff in setups]
     names = [lc.car.name for lc in loaded]
+    stems = [Path(d if d is not None else c).stem for c, d in setups]
+    if any(d is not None for _, d in setups):
+        names = stems
     if len(set(names)) != len(names):  # same car, different files: name them by file
-        names = [Path(c).stem for c in configs]
+        names = stems
     if len(set(names)) != len(names):
         names = [f"{n}_{i}" for i, n in enumerate(names)]
     rows = compute_phases(loaded, names, speeds)
@@ -293,20 +361,9 @@ def run_phases(
     base.parent.mkdir(parents=True, exist_ok=True)
     txt = base.with_name(base.stem + "_phases.txt")
     txt.write_text(text)
-    V = results.Var
-    grp = {
-        "setup": V(np.array([r.setup for r in rows], dtype=object), "1", ("row",)),
-        "speed": V(np.array([r.speed for r in rows]), "m/s", ("row",)),
-        "phase": V(np.array(rows[0].names, dtype=object), "1", ("phase",)),
-        "ax": V(np.array([r.ax for r in rows]), "m/s^2", ("row", "phase")),
-        "ay": V(np.array([r.ay for r in rows]), "m/s^2", ("row", "phase")),
-        "eig_max": V(np.array([r.eig_max for r in rows]), "1/s", ("row", "phase")),
-        "yaw_bandwidth_norm": V(np.array([r.bandwidth_norm for r in rows]), "1", ("row", "phase")),
-        "N_diff": V(np.array([r.N_diff for r in rows]), "N m", ("row", "phase")),
-    }
     rf = results.ResultFile(
         kind="phases",
-        groups={"phases": grp},
+        groups={"phases": phases_group(rows)},
         attrs={"config_files": ", ".join(str(c) for c in configs)},
     )
     h5 = results.write(base, rf)

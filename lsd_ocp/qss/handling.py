@@ -2,12 +2,15 @@
 handling-optimal active LSD (thesis Sec 6.2-6.5).
 
 * :func:`handling_maps`: at every feasible grid point, the differential yaw moment N_diff
-  (Eq 6.7) and T_lock, the dominant eigenvalue (Eq 6.24), the steer -> yaw-rate bandwidth and
-  its value normalised by the one at ax = ay = 0 (Sec 6.3.3), the understeer angle
-  (Eq 6.32-6.33).
+  (Eq 6.7) and T_lock, the dominant eigenvalue (Eq 6.24), the steer -> yaw-rate bandwidth (the
+  frequency where the gain falls through 1/sqrt(2) rad/s/rad, see
+  :func:`~lsd_ocp.qss.linear.yaw_bandwidth`) and its value normalised by the one at
+  ax = ay = 0 of the same speed (Sec 6.3.3), the understeer angle (Eq 6.32-6.33).
 * :func:`phase_points` / :func:`phase_table`: the braking, entry, apex and exit points close to
   the envelope edge (Sec 6.4.1, Tables 6.6-6.7) and Re(lambda) and the normalised bandwidth
-  there.
+  there, with the clutch state (capacity, transmitted bias, dw) that decides whether two
+  setups can differ at all: where both hold the axle locked their trims coincide.  A point
+  that fails from a cold start is reached by continuation from ax = ay = 0.
 * :func:`handling_optimal_active`: the active LSD of Sec 6.5 (Eq 6.34-6.39).  At each grid point
   the clutch pressure minimises ``J = Ws lambda_max - Wa f_norm``.  lambda_max and the
   bandwidth are not smooth functions of the NLP variables (a max over eigenvalues, a
@@ -15,6 +18,8 @@ handling-optimal active LSD (thesis Sec 6.2-6.5).
   solved with the pressure fixed at ``pressure_levels`` values across its bounds, J is
   evaluated at each, and the best bracket is refined by golden-section search.  The pressure
   is the only free variable of the point (the rest of the trim follows from the equalities).
+  A point without a bandwidth (the gain never reaches 1/sqrt(2) rad/s/rad, e.g. a saturated
+  front axle at the lateral limit) counts as f_norm = 0 in J: no agility to gain there.
 """
 
 from __future__ import annotations
@@ -47,6 +52,8 @@ MAP_UNITS = {
 }
 #: Golden-section iterations of the handling-optimal pressure search.
 GOLDEN_STEPS = 12
+#: Steps of the walk in from ax = ay = 0 when a phase point fails from a cold start.
+CONTINUATION_STEPS = 4
 
 
 @dataclass
@@ -142,22 +149,47 @@ def phase_points(ggv: GGVMap, U: float, phases) -> list[tuple[str, float, float]
     return out
 
 
+def _solve_walking_in(fs: FeasibilitySolver, U: float, ax: float, ay: float, lam: float,
+                      **bounds):
+    """Solve a point; if the direct (cold) solve fails, continue from ``ax = ay = 0`` along the
+    ray to the point in :data:`CONTINUATION_STEPS` steps, each warm-started from the last."""
+    sol = fs.solve_point(U, ax, ay, lam, **bounds)
+    if sol.success or (ax == 0.0 and ay == 0.0):
+        return sol
+    prev = None
+    for k in np.arange(1, CONTINUATION_STEPS + 1) / CONTINUATION_STEPS:
+        s = fs.solve_point(U, k * ax, k * ay, lam, starts=None if prev is None else [prev],
+                           **bounds)
+        if not s.success:
+            return sol
+        prev = s
+    return prev
+
+
 def point_metrics(fs: FeasibilitySolver, U: float, ax: float, ay: float, settings, lam=1.0,
                   lin=None, ref: float | None = None, **bounds) -> dict:
-    """Solve one point and return its metrics (``ok`` False if the NLP failed)."""
+    """Solve one point and return its metrics (``ok`` False if the NLP failed).
+
+    Besides the handling metrics the dict holds the clutch state: ``T_cap`` (capacity) and
+    ``T_lock`` (transmitted ``|T_bias|``) [Nm], and the driven-axle speed difference ``dw``
+    [rad/s] (locked when ``|dw| < 0.1 rad/s``, Sec 4.1.7).
+    """
     lin = lin or build_linearisation(fs.vm)
-    sol = fs.solve_point(U, ax, ay, lam, **bounds)
+    sol = _solve_walking_in(fs, U, ax, ay, lam, **bounds)
     if not sol.success:
         return {"ok": False, "ax": ax, "ay": ay, "eig_max": np.nan, "yaw_bandwidth": np.nan,
-                "yaw_bandwidth_norm": np.nan, "N_diff": np.nan, "solution": sol}
+                "yaw_bandwidth_norm": np.nan, "N_diff": np.nan, "T_lock": np.nan,
+                "T_cap": np.nan, "dw": np.nan, "solution": sol}
     o, x, u, a = fs.point_values(sol, U, ax, ay, lam)
     A, B = linearise_points(lin, x, u, a, lam)
     eig, bw, h0, ua = _metrics(A, B, U, o["delta"], o["r"], fs.wheelbase, settings)
+    il, ir = fs.vm.driven
     return {
         "ok": True, "ax": ax, "ay": ay, "eig_max": float(eig[0]), "yaw_bandwidth": float(bw[0]),
         "yaw_bandwidth_norm": float(bw[0] / ref) if ref else np.nan, "yaw_gain": float(h0[0]),
         "understeer_angle": float(ua[0]), "N_diff": float(o["N_diff"][0]),
-        "T_lock": float(o["T_lock"][0]), "diff_u": float(np.ravel(o["diff_u"])[0]),
+        "T_lock": float(o["T_lock"][0]), "T_cap": float(o["T_cap"][0]),
+        "dw": float(o["omega"][il] - o["omega"][ir]), "diff_u": float(np.ravel(o["diff_u"])[0]),
         "A": A[0], "B": B[0], "x": x, "u": u, "a_lt": a, "solution": sol,
     }
 
@@ -180,6 +212,10 @@ class PhaseRow:
     eig_max: list[float]
     bandwidth_norm: list[float]
     N_diff: list[float]
+    #: Clutch state at each point: capacity, transmitted |T_bias| [Nm], driven-axle dw [rad/s].
+    T_cap: list[float] = field(default_factory=list)
+    T_lock: list[float] = field(default_factory=list)
+    dw: list[float] = field(default_factory=list)
 
 
 def phase_table(fs: FeasibilitySolver, setup: str, U: float,
@@ -192,7 +228,8 @@ def phase_table(fs: FeasibilitySolver, setup: str, U: float,
         setup=setup, speed=U, names=[p[0] for p in points], ax=[p[1] for p in points],
         ay=[p[2] for p in points], eig_max=[r["eig_max"] for r in rows],
         bandwidth_norm=[r["yaw_bandwidth_norm"] for r in rows],
-        N_diff=[r["N_diff"] for r in rows],
+        N_diff=[r["N_diff"] for r in rows], T_cap=[r["T_cap"] for r in rows],
+        T_lock=[r["T_lock"] for r in rows], dw=[r["dw"] for r in rows],
     )
 
 
@@ -215,6 +252,11 @@ def format_phase_table(rows: list[PhaseRow]) -> str:
             out.append(_line("Re(lambda) " + r.setup, r.eig_max))
         for r in block:
             out.append(_line("f_norm " + r.setup, r.bandwidth_norm))
+        for r in block:  # clutch need over capacity: below 1 locked, 1 slipping
+            if r.T_cap:
+                with np.errstate(all="ignore"):
+                    ratio = np.array(r.T_lock, float) / np.array(r.T_cap, float)
+                out.append(_line("T_lock/T_cap " + r.setup, ratio))
         out.append("")
     return "\n".join(out)
 

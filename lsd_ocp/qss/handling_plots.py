@@ -73,8 +73,9 @@ def active_contours(maps, path: Path, title: str = "") -> Path:
 def bode(points: list[dict], path: Path, freqs: np.ndarray) -> Path:
     """Steer -> yaw-rate amplitude and phase at chosen points (Figs 6.14-6.15).
 
-    Each point dict holds ``label``, ``A``, ``B`` (linear system)."""
-    from lsd_ocp.qss.linear import freq_response
+    Each point dict holds ``label``, ``A``, ``B`` (linear system).  The amplitude panel marks
+    the 1/sqrt(2) rad/s/rad level whose crossing defines the bandwidth (Sec 6.3.3)."""
+    from lsd_ocp.qss.linear import BANDWIDTH_LEVEL, freq_response
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for pt in points:
@@ -84,6 +85,7 @@ def bode(points: list[dict], path: Path, freqs: np.ndarray) -> Path:
         H = freq_response(A, B[:, :, 0], c, freqs)[0]
         a1.semilogx(freqs, np.abs(H), label=pt["label"])
         a2.semilogx(freqs, np.degrees(np.unwrap(np.angle(H))), label=pt["label"])
+    a1.axhline(BANDWIDTH_LEVEL, color="k", ls=":", lw=1, label="1/√2 (bandwidth level)")
     a1.set_ylabel("|r/δ| [1/s]")
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [Hz]")

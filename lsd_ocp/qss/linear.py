@@ -15,11 +15,16 @@
   other inputs does not change them.  ``tests/test_linear.py`` checks A against App. E's
   closed form where the two descriptions coincide (open diff, closed throttle).
 * :func:`dominant_eig`: largest real part of the eigenvalues of A (Eq 6.24).
-* :func:`yaw_bandwidth`: frequency [Hz] at which the steer -> yaw-rate gain |H(j 2 pi f)|
-  (Eq 6.27-6.31) has fallen to 1/sqrt(2) of its static value |H(0)| (Sec 6.3.3), found on a log
-  frequency grid and refined by bisection in log f.  Points without such a crossing inside the
-  grid (an overdamped response that stays above the level, or a singular A) get NaN.  For an
-  unstable point (Re lambda > 0) the value is the frozen-time one the thesis warns about.
+* :func:`yaw_bandwidth`: Sec 6.3.3's agility metric, the frequency [Hz] at which the steer ->
+  yaw-rate gain |H(j 2 pi f)| (Eq 6.27-6.31, in rad/s per rad of road-wheel steer) falls through
+  the *absolute* level 1/sqrt(2) rad/s/rad (not a -3 dB point relative to |H(0)|): the lowest
+  frequency of the grid at which |H| passes from at or above the level to below it, found on a
+  log frequency grid and refined by bisection in log f.  NaN where |H| never reaches the level
+  inside ``[f_min, f_max]``, stays above it up to ``f_max``, or A is singular or not finite.
+  For the touring cars the crossing lies at a few Hz to some tens of Hz (|H| ~ b1 / omega at
+  high frequency, b1 = a C_alpha,f / I_zz), so the default grid runs to 50 Hz.  The
+  normalisation by the value at ax = ay = 0 is done by the callers (:mod:`lsd_ocp.qss.handling`).
+  For an unstable point (Re lambda > 0) the value is the frozen-time one the thesis warns about.
 * :func:`understeer_angle`: Eq 6.32-6.33, ``delta - l r / U``.
 """
 
@@ -30,6 +35,8 @@ import numpy as np
 
 #: Bisection steps of the bandwidth refinement (log-frequency interval halved each time).
 BISECTION_STEPS = 40
+#: Condition number of A above which it counts as singular (no static gain, no bandwidth).
+SINGULAR_COND = 1e12
 
 
 def build_linearisation(vm) -> ca.Function:
@@ -124,6 +131,28 @@ def _modal(A: np.ndarray, b: np.ndarray, c: np.ndarray):
     return lam, res
 
 
+def _modal_safe(A: np.ndarray, b: np.ndarray, c: np.ndarray):
+    """:func:`_modal` of a batch; points whose eigenvector matrix is singular (a defective A)
+    get NaN poles and residues instead of failing the whole batch."""
+    try:
+        return _modal(A, b, c)
+    except np.linalg.LinAlgError:
+        pass
+    lam = np.full(A.shape[:2], np.nan + 0j)
+    res = np.full(A.shape[:2], np.nan + 0j)
+    for i in range(A.shape[0]):
+        try:
+            li, ri = _modal(A[i : i + 1], b[i : i + 1], c)
+            lam[i], res[i] = li[0], ri[0]
+        except np.linalg.LinAlgError:
+            continue
+    return lam, res
+
+
+#: Default level of the bandwidth crossing, |H| = 1/sqrt(2) rad/s per rad (Sec 6.3.3).
+BANDWIDTH_LEVEL = 1.0 / np.sqrt(2.0)
+
+
 def yaw_bandwidth(
     A: np.ndarray,
     B: np.ndarray,
@@ -133,12 +162,33 @@ def yaw_bandwidth(
     n_freq: int = 200,
     steer_col: int = 0,
     yaw_row: int = 1,
+    level: float = BANDWIDTH_LEVEL,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Steer -> yaw-rate bandwidth [Hz] and static gain |H(0)| [1/s] of each linear system.
 
-    ``B_tf`` is the steer column of B (Eq 6.28) and ``C_tf`` picks the yaw rate (Eq 6.29).  The
-    bandwidth is the lowest frequency with ``|H| = |H(0)| / sqrt(2)`` (see the module notes),
-    NaN where there is no crossing in ``[f_min, f_max]`` or A is singular or not finite.
+    Parameters
+    ----------
+    A : ndarray, (N, n, n)
+        State matrices.
+    B : ndarray, (N, n, n_u)
+        Input matrices; column ``steer_col`` is ``B_tf`` (Eq 6.28), the steer input [rad].
+    f_min, f_max : float
+        Frequency range searched [Hz].
+    n_freq : int
+        Points of the log frequency grid before the bisection refinement.
+    steer_col, yaw_row : int
+        Steer column of B and yaw-rate row picked by ``C_tf`` (Eq 6.29).
+    level : float
+        Absolute gain of the crossing [rad/s per rad]; 1/sqrt(2) is Sec 6.3.3's definition.
+
+    Returns
+    -------
+    bw : ndarray, (N,)
+        Lowest frequency in ``[f_min, f_max]`` at which ``|H(j 2 pi f)|`` falls through
+        ``level`` from above [Hz]; NaN where |H| never reaches the level in the range, never
+        falls below it up to ``f_max``, or A is singular or not finite.
+    H0 : ndarray, (N,)
+        Static gain ``|H(0)| = |C_tf A^-1 B_tf|`` [1/s]; NaN where A is singular or not finite.
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
@@ -152,32 +202,28 @@ def yaw_bandwidth(
         return bw, H0
     idx = np.nonzero(ok)[0]
     Ak, bk = A[idx], B[idx, :, steer_col]
+    logf = np.linspace(np.log10(f_min), np.log10(f_max), n_freq)
     with np.errstate(all="ignore"):
-        try:
-            lam, res = _modal(Ak, bk, c)
-        except np.linalg.LinAlgError:
-            return bw, H0
-        logf = np.linspace(np.log10(f_min), np.log10(f_max), n_freq)
-
-        s_grid = 2j * np.pi * 10.0 ** logf  # (F,)
+        lam, res = _modal_safe(Ak, bk, c)
+        s_grid = 2j * np.pi * 10.0**logf  # (F,)
         grid = np.abs(np.sum(res[:, None, :] / (s_grid[None, :, None] - lam[:, None, :]), axis=-1))
         h0 = np.abs(np.sum(res / (-lam), axis=-1))
-    target = h0 / np.sqrt(2.0)
-    below = grid < target[:, None]
-    has = below.any(axis=1) & np.isfinite(h0) & (h0 > 0)
-    k = np.argmax(below, axis=1)
-    has &= k > 0
-    lo = np.where(has, logf[np.maximum(k - 1, 0)], np.nan)
-    hi = np.where(has, logf[k], np.nan)
+        regular = (np.isfinite(h0) & np.all(np.isfinite(lam), axis=1)
+                   & (np.linalg.cond(Ak) < SINGULAR_COND))
+    h0 = np.where(regular, h0, np.nan)
+    # first grid interval [k-1, k] with |H| >= level at k-1 and |H| < level at k
+    falls = (grid[:, :-1] >= level) & (grid[:, 1:] < level)
+    has = falls.any(axis=1) & regular
+    k = np.argmax(falls, axis=1)
     sel = np.nonzero(has)[0]
     if sel.size:
-        lam_s, res_s, t_s = lam[sel], res[sel], target[sel]
-        lo_s, hi_s = lo[sel].copy(), hi[sel].copy()
+        lam_s, res_s = lam[sel], res[sel]
+        lo_s, hi_s = logf[k[sel]], logf[k[sel] + 1]
         for _ in range(BISECTION_STEPS):
             mid = 0.5 * (lo_s + hi_s)
             s = 2j * np.pi * 10.0**mid
             m = np.abs(np.sum(res_s / (s[:, None] - lam_s), axis=-1))
-            above = m >= t_s
+            above = m >= level
             lo_s = np.where(above, mid, lo_s)
             hi_s = np.where(above, hi_s, mid)
         bw[idx[sel]] = 10.0 ** (0.5 * (lo_s + hi_s))
