@@ -4,8 +4,11 @@
   Dask cluster through ``distributed.Client(address).get_executor()`` (the ``lsd-ocp[dask]``
   extra); the same code drives all three.
 * :func:`run_batch` -- the task: evaluates a batch of points in a worker.  Models and solvers
-  are built in the worker and cached there (keyed by the config they come from); only plain
-  config data travels to the worker and only numbers come back.
+  are built in the worker and cached there (keyed by the config they come from; the transient
+  metric uses the per-process caches of :func:`lsd_ocp.jobs.lap_transient.solve_transient`);
+  only plain config data travels to the worker and only numbers and short texts come back.
+  A transient solve that stops unconverged raises :class:`NotConverged`: the point is recorded
+  as failed with IPOPT's status and iterations, never with an objective.
 * :func:`execute` -- submits batches with a bounded number in flight, records every point as
   it arrives (a point that raises is recorded as failed with its reason and the sweep goes
   on), updates the progress bar, and on an interrupt cancels what has not started.
@@ -31,10 +34,13 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from lsd_ocp.errors import InputError
+import numpy as np
+
+from lsd_ocp.errors import InputError, SolverError
 from lsd_ocp.sweep.store import DONE, FAILED, PointRecord
 
 __all__ = [
+    "NotConverged",
     "SerialExecutor",
     "Task",
     "batches",
@@ -96,11 +102,64 @@ def _gg_outputs(ggv: Any) -> tuple[list[float], list[float], dict[str, float]]:
     return speeds, areas, {"gg_unconverged": float(ggv.n_failed)}
 
 
+class NotConverged(SolverError):
+    """A point whose solve ran to its end without converging: recorded as failed, with the
+    solver's outputs (iterations, status, ...) but without an objective."""
+
+    def __init__(self, message: str, outputs: dict[str, float], info: dict[str, str]):
+        super().__init__(message)
+        self.outputs = outputs
+        self.info = info
+
+
+def _transient(cfg: Any, track: Any) -> dict[str, Any]:
+    """The transient metric: minimum time of the Ch. 7 OCP of ``cfg`` (a ``LapConfig``) on
+    ``track``, with the settings of ``cfg.transient`` (the sweep's ``metric.settings`` folded
+    into the track file's section, see :func:`lsd_ocp.sweep.spec.load_sweep`).
+
+    :func:`lsd_ocp.jobs.lap_transient.solve_transient` keeps the OCP model, the built IPOPT
+    solver (one structure at a time) and the guess's GG-V map in the worker process, so the
+    points that differ only in NLP parameters (the road friction ``lambda_mu``) or in the
+    track's curvature reuse one solver.  Raises :class:`NotConverged` when IPOPT stops
+    without converging.
+    """
+    from lsd_ocp.jobs.lap_transient import resolve_mode, solve_transient
+
+    st = cfg.transient
+    mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
+    result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
+                                                  friction=cfg.friction)
+    attrs = getattr(result, "attrs", {}) or {}
+    speed = np.asarray(result["speed"], dtype=float)
+    outputs = {
+        "converged": float(bool(result.converged)),
+        "iterations": float(result.iterations),
+        "solve_time": float(result.solve_time),
+        "build_time": float(build_time),
+        "solver_build_time": float(attrs.get("solver_build_time", math.nan)),
+        "n_variables": float(problem.n_variables),
+        "mesh_step": float(attrs.get("mesh_step", math.nan)),
+        "min_speed": float(np.min(speed)),
+        "max_speed": float(np.max(speed)),
+    }
+    info = {"ipopt_status": str(result.ipopt_status), "mode": mode}
+    if attrs.get("derivatives"):  # the evaluation back end (jit / virtual / expand)
+        info["derivatives"] = str(attrs["derivatives"])
+    if not result.converged:
+        outputs["unconverged_time"] = float(result.lap_time)
+        raise NotConverged(f"IPOPT did not converge ({result.ipopt_status}, "
+                           f"{result.iterations} iterations, {mode} mode)", outputs, info)
+    return {"objective": float(result.lap_time), "outputs": outputs, "info": info,
+            "speeds": [], "gg_area": []}
+
+
 def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
                    track_data: dict[str, Any] | None) -> dict[str, Any]:
     """Evaluate one point: validate its config and compute the metric.
 
-    Returns ``{"objective", "outputs", "speeds", "gg_area"}``; raises on any failure.
+    Returns ``{"objective", "outputs", "speeds", "gg_area"}`` (and ``"info"``, text outputs,
+    for the transient metric); raises on any failure (:class:`NotConverged` for a transient
+    solve that did not converge).
     """
     from lsd_ocp.config.car import CarConfig
 
@@ -142,26 +201,7 @@ def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
         return {"objective": float(lap.lap_time), "outputs": out, "speeds": sp,
                 "gg_area": areas}
     if kind == "transient":
-        try:
-            from lsd_ocp.config.ocp import TransientSettings
-            from lsd_ocp.jobs.lap_transient import resolve_mode, solve_transient
-        except ImportError as exc:
-            raise RuntimeError(f"transient metric not available yet ({exc})") from None
-        if metric.get("settings"):
-            st = TransientSettings.model_validate(metric["settings"])
-        else:
-            st = getattr(cfg, "transient", None) or TransientSettings()
-        mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-        result, _, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
-                                                      friction=cfg.friction)
-        if not result.converged:
-            raise RuntimeError(f"IPOPT did not converge ({result.ipopt_status}, "
-                               f"{result.iterations} iterations)")
-        return {"objective": float(result.lap_time),
-                "outputs": {"iterations": float(result.iterations),
-                            "solve_time": float(result.solve_time),
-                            "build_time": float(build_time)},
-                "speeds": [], "gg_area": []}
+        return _transient(cfg, track)
     raise ValueError(f"unknown metric {kind!r}")
 
 
@@ -200,6 +240,8 @@ def run_batch(metric: dict[str, Any], items: list[Task]) -> list[dict[str, Any]]
         try:
             res = evaluate_point(metric, car_data, track_data)
             rec.update(status=DONE, **res)
+        except NotConverged as exc:  # keep what the solver reported, never as a result
+            rec.update(status=FAILED, reason=_reason(exc), outputs=exc.outputs, info=exc.info)
         except Exception as exc:
             rec.update(status=FAILED, reason=_reason(exc))
         rec["wall_time"] = time.perf_counter() - t0

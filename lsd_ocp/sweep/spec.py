@@ -8,9 +8,12 @@ loader, so ``base:``, ``metric.track:`` and list values may be paths of YAML fil
 
 Key paths are dotted paths into the car config (``differential.ramp_angle_drive_deg``);
 with a lap metric, paths starting with ``track.`` go into the track file
-(``track.friction``).  Integer segments index lists (``drivetrain.gearbox.ratios.5``).
-A point is the base with its values set; it is validated with the car (and track) schema, so
-an unknown key path or a value out of range is reported against the sweep file's line.
+(``track.friction``, ``track.transient.step``).  Integer segments index lists
+(``drivetrain.gearbox.ratios.5``).  The transient metric's ``settings`` are merged into the
+track file's ``transient:`` section before the points are made, so a ``track.transient.*``
+parameter overrides them.  A point is the base with its values set; it is validated with the
+car (and track) schema, so an unknown key path or a value out of range is reported against the
+sweep file's line.
 """
 
 from __future__ import annotations
@@ -125,31 +128,40 @@ class QSSLapMetric(StrictModel):
 
 
 class TransientMetric(StrictModel):
-    """Minimum time of the transient OCP (thesis Ch. 7) on a track file; minimised."""
+    """Minimum time of the transient OCP (thesis Ch. 7) on a track file (a manoeuvre such as
+    the 90-degree bend of Sec 7.2.1); minimised.
+
+    ``settings`` are keys of :class:`lsd_ocp.config.ocp.TransientSettings`; they are merged
+    into the track file's ``transient:`` section (key by key, ``ipopt`` too), so the settings
+    the file leaves out keep the track file's values, and a ``track.transient.<key>`` parameter
+    varies one of them.
+    """
 
     type: Literal["transient"]
     track: dict[str, Any] = Field(description="the track file (a path to a track YAML)")
     settings: dict[str, Any] = Field(
         default_factory=dict,
-        description="transient problem settings (config/ocp.py TransientSettings); default: "
-        "the track file's, else the defaults")
+        description="transient problem settings (config/ocp.py TransientSettings) merged "
+        "over the track file's transient section")
 
     @field_validator("settings")
     @classmethod
     def _settings(cls, v: dict[str, Any]) -> dict[str, Any]:
         if v:
-            try:
-                from lsd_ocp.config.ocp import TransientSettings
-            except ImportError:
-                raise ValueError("transient metric not available yet") from None
             from pydantic import ValidationError
+
+            from lsd_ocp.config.ocp import TransientSettings
 
             try:
                 TransientSettings.model_validate(v)
             except ValidationError as exc:
                 err = exc.errors(include_url=False)[0]
                 where = ".".join(str(x) for x in err.get("loc", ()))
-                raise ValueError(f"{where}: {err.get('msg', 'invalid')}") from None
+                msg = err.get("msg", "invalid")
+                if err.get("type") == "extra_forbidden" and len(err.get("loc", ())) == 1:
+                    msg = ("unknown key; valid keys here: "
+                           + ", ".join(sorted(TransientSettings.model_fields)))
+                raise ValueError(f"{where}: {msg}") from None
         return v
 
 
@@ -376,6 +388,10 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
         return f"{sweep_file}{f':{line}' if line else ''}: {section}.{kp}"
 
     track = copy.deepcopy(spec.metric.track) if hasattr(spec.metric, "track") else None
+    if isinstance(spec.metric, TransientMetric) and track is not None:
+        own = track.get("transient")
+        track["transient"] = _merge(own if isinstance(own, dict) else {},
+                                    spec.metric.settings)
     if spec.base is not None:
         car = copy.deepcopy(spec.base)
     else:
@@ -443,6 +459,17 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
     if errors:
         raise ConfigError(list(dict.fromkeys(errors)))
     return sweep
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with the keys of ``over`` set, mappings merged key by key (copies)."""
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
 
 
 def _point_text(values: dict[str, Any]) -> str:

@@ -14,8 +14,10 @@ Layout (``kind = "sweep"``):
   finished): ``key`` (canonical JSON of the point's values), ``values_json``, one numeric
   dataset per numeric parameter (named by its key path), ``status`` (``done`` / ``failed``),
   ``reason`` (why a point failed; empty when done), ``objective``, ``wall_time``, ``worker``,
-  ``finished`` (ISO 8601 UTC), scalar outputs by name (NaN where a point has none) and, for
-  the GG areas, ``speeds`` and ``gg_area`` (point x speed, NaN-padded).
+  ``finished`` (ISO 8601 UTC), scalar outputs ``out_<name>`` (NaN where a point has none),
+  text outputs ``info_<name>`` (empty where a point has none; e.g. ``info_ipopt_status`` of
+  the transient metric) and, for the GG areas, ``speeds`` and ``gg_area`` (point x speed,
+  NaN-padded).
 
 A re-run refuses a file whose ``base_hash`` or parameter key paths differ from the sweep's, so
 results of different base configs are never mixed.
@@ -43,7 +45,9 @@ FAILED = "failed"
 @dataclass
 class PointRecord:
     """The outcome of one point: its key and values, ``done`` or ``failed`` with the reason,
-    the objective, named scalar outputs and per-speed arrays (GG areas)."""
+    the objective, named scalar outputs, named text outputs (``info``) and per-speed arrays
+    (GG areas).  A failed point may carry outputs too (e.g. the iterations of an unconverged
+    solve), never an objective."""
 
     key: str
     values: dict[str, Any]
@@ -53,6 +57,7 @@ class PointRecord:
     outputs: dict[str, float] = field(default_factory=dict)
     speeds: list[float] = field(default_factory=list)
     gg_area: list[float] = field(default_factory=list)
+    info: dict[str, str] = field(default_factory=dict)
     wall_time: float = 0.0
     worker: str = ""
     finished: str = ""
@@ -119,7 +124,9 @@ class SweepStore:
         status, reason = col("status", FAILED), col("reason", "")
         obj, wall = col("objective", math.nan), col("wall_time", 0.0)
         worker, finished = col("worker", ""), col("finished", "")
-        out_names = json.loads(str(rf.group_attrs.get("points", {}).get("outputs", "[]")))
+        gattrs = rf.group_attrs.get("points", {})
+        out_names = json.loads(str(gattrs.get("outputs", "[]")))
+        info_names = json.loads(str(gattrs.get("info", "[]")))
         speeds = g["speeds"].data if "speeds" in g else None
         area = g["gg_area"].data if "gg_area" in g else None
         for i in range(n):
@@ -130,7 +137,10 @@ class SweepStore:
                 reason=str(reason[i]), objective=float(obj[i]),
                 outputs={k: float(g[f"out_{k}"].data[i]) for k in out_names
                          if np.isfinite(g[f"out_{k}"].data[i])},
-                speeds=sp, gg_area=ar, wall_time=float(wall[i]), worker=str(worker[i]),
+                speeds=sp, gg_area=ar,
+                info={k: str(g[f"info_{k}"].data[i]) for k in info_names
+                      if str(g[f"info_{k}"].data[i])},
+                wall_time=float(wall[i]), worker=str(worker[i]),
                 finished=str(finished[i]))
             self.records[rec.key] = rec
 
@@ -181,6 +191,10 @@ class SweepStore:
         for k in out_names:
             g[f"out_{k}"] = V(np.array([r.outputs.get(k, math.nan) for r in recs], dtype=float),
                               "1", dims, f"output {k}")
+        info_names = sorted({k for r in recs for k in r.info})
+        for k in info_names:
+            g[f"info_{k}"] = V(np.array([r.info.get(k, "") for r in recs], dtype=object), "1",
+                               dims, f"text output {k}")
         m = max((len(r.speeds) for r in recs), default=0)
         if m:
             sp = np.full((n, m), math.nan)
@@ -193,7 +207,8 @@ class SweepStore:
         rf = results.ResultFile(
             kind="sweep",
             groups={"points": g} if n else {},
-            group_attrs={"points": {"outputs": json.dumps(out_names), "count": n}} if n else {},
+            group_attrs={"points": {"outputs": json.dumps(out_names),
+                                    "info": json.dumps(info_names), "count": n}} if n else {},
             attrs={**self.attrs, "base_hash": self.base_hash,
                    "parameters": json.dumps(self.parameters)},
         )
