@@ -1,10 +1,11 @@
 """Wall time of the passive plate-LSD fit (target <= 2 s).
 
-Run: ``python benchmarks/fit.py [GG_RESULT.h5]`` (prints figures; no assertions).  The
+Run: ``python benchmarks/fit.py [RESULT.h5]`` (prints figures; no assertions).  The
 synthetic clouds have 2 x 240 points (a GG map of 5 speeds x 73 points has 365); the censored
 case marks 60 % of them locked (the share on an active-diff GG map of the shipped car) with
-needs of 20-100 % of the true capacity.  With a GG result file, the pooled fit of its cloud is
-timed as well.
+needs of 20-100 % of the true capacity.  With a result file -- a ``gg`` map or a transient
+``lap`` (e.g. ``lsd-ocp lap tracks/bend_90.yaml --method transient --diff optimal``) -- the
+pooled fit of its cloud is timed as well (the bend at 3 m: 83 points, 0.7 s, docs/fit.md).
 """
 
 from __future__ import annotations

@@ -8,7 +8,12 @@
   driven axle's share of gamma_t, ``k_p(gamma_t) gamma_t`` for a rear-driven car (the same
   input the passive OCP mode feeds the differential; k_p from the car's torque split), and
   ``T_lock = |lap/T_bias|`` (the file's ``lap/T_lock`` is the half-size Chapter 7 value, not
-  used).  One bin.
+  used).  One bin.  On an open track (``lap`` attribute ``closed = False``) the first mesh
+  node is left out: the initial state there is a decision variable (Eq 7.31; even the
+  ``initial: given`` start leaves the wheel speeds free), so its wheel-speed difference and
+  bias are chosen by the optimiser, not produced by the dynamics (on the 90-degree bend: a
+  slipping bias of 0.8-2.2 kNm at s = 0 on the braking straight, the only slipping coast
+  point, docs/fit.md).
 
 ``T_lock`` is the full difference |T_left - T_right| throughout (docs/differential.md).
 """
@@ -22,6 +27,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from pydantic import ValidationError
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
@@ -64,6 +70,9 @@ class Cloud:
         Root attributes of the source file (config_yaml, config_file, name, ...).
     n_dropped : int
         Unconverged points left out.
+    n_start : int
+        Lap input: boundary samples of a free start left out (the first node of an open
+        track; module docstring).
     """
 
     T_in: np.ndarray
@@ -77,6 +86,7 @@ class Cloud:
     n_dropped: int = 0
     source: Path | None = None
     group_attrs: dict[str, Any] = field(default_factory=dict)
+    n_start: int = 0
 
     @property
     def locked(self) -> np.ndarray:
@@ -91,7 +101,7 @@ class Cloud:
         """The points selected by ``mask``."""
         return Cloud(self.T_in[mask], self.T_lock[mask], self.dw[mask], self.speed[mask],
                      self.bin[mask], self.bin_speeds, self.kind, self.attrs, self.n_dropped,
-                     self.source, self.group_attrs)
+                     self.source, self.group_attrs, self.n_start)
 
 
 def _config(attrs: dict[str, Any]) -> dict[str, Any]:
@@ -115,6 +125,15 @@ def _layout(car: dict[str, Any]) -> str:
     dt = car.get("drivetrain")
     layout = dt.get("layout", "rwd") if isinstance(dt, dict) else "rwd"
     return str(layout)
+
+
+def first_error(exc: ValidationError) -> str:
+    """``key.path: message`` of the first error of a pydantic validation."""
+    errs = exc.errors()
+    if not errs:
+        return str(exc).strip().splitlines()[0] if str(exc).strip() else "invalid"
+    key = ".".join(str(k) for k in errs[0].get("loc", ()))
+    return f"{key + ': ' if key else ''}{errs[0].get('msg', '')}"
 
 
 def check_points(cloud: Cloud, where: str, min_points: int = MIN_POINTS) -> None:
@@ -187,16 +206,21 @@ def _from_gg(rf: results.ResultFile, path: Path) -> Cloud:
                  dict(rf.group_attrs.get("envelope", {})))
 
 
-def _torque_split(car: dict[str, Any]) -> tuple[float, float]:
-    """(k_drive, k_brake), the rear shares of gamma_t on drive and braking (Sec 7.1.1)."""
+def _torque_split(car: dict[str, Any], path: Path) -> tuple[float, float]:
+    """(k_drive, k_brake), the rear shares of gamma_t on drive and braking (Sec 7.1.1).
+
+    The same values as the transient model (``models/transient.py``); a stored vehicle that
+    does not load is an error (a guessed split would give wrong input torques).
+    """
     from lsd_ocp.config.car import CarConfig
 
     try:
         cfg = CarConfig.model_validate(car)
-    except Exception:  # the defaults of the schema, when the stored config cannot be read
-        cfg = None
-    if cfg is None:
-        return 1.0, 0.35
+    except ValidationError as exc:
+        raise InputError(
+            f"{path}: the stored vehicle config (root attribute config_yaml, key 'vehicle') "
+            f"does not load, so the driven-axle input torque is unknown: "
+            f"{first_error(exc)}") from None
     lim = cfg.limits
     k_brake = (lim.brake_split_rear if lim.brake_split_rear is not None
                else 1.0 - cfg.brakes.front_bias)
@@ -218,16 +242,25 @@ def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
             f"{path}: the source run did not converge (IPOPT: "
             f"{attrs.get('ipopt_status', 'unknown')}); re-run the lap before fitting")
     car = _car_section("lap", _config(rf.attrs))
-    k_drive, k_brake = _torque_split(car)
-    gamma = np.asarray(lap["gamma_t"].data, float)
+    k_drive, k_brake = _torque_split(car, path)
+    gamma = np.asarray(lap["gamma_t"].data, float).ravel()
+    # the driven axle's share, exactly as the passive OCP mode feeds the diff (ocp/problem.py)
     k_p = np.asarray(torque_split(gamma, k_drive, k_brake), float).ravel()
     share = k_p if _layout(car) == "rwd" else 1.0 - k_p
     T_in = share * gamma
-    T_lock = np.abs(np.asarray(lap["T_bias"].data, float))
-    dw = np.asarray(lap["dw"].data, float)
-    speed = np.asarray(lap["speed"].data, float)
-    ok = np.isfinite(T_in) & np.isfinite(T_lock)
-    mean_speed = float(speed[ok].mean()) if ok.any() else math.nan
-    return Cloud(T_in[ok], T_lock[ok], dw[ok], speed[ok], np.zeros(int(ok.sum()), int),
-                 np.array([mean_speed]), "lap", dict(rf.attrs), int((~ok).sum()), path,
-                 dict(attrs))
+    T_lock = np.abs(np.asarray(lap["T_bias"].data, float)).ravel()
+    dw = np.asarray(lap["dw"].data, float).ravel()
+    speed = np.asarray(lap["speed"].data, float).ravel()
+    if not T_in.size == T_lock.size == dw.size == speed.size:
+        raise InputError(f"{path}: the lap group's gamma_t, T_bias, dw and speed differ in "
+                         "length")
+    ok = np.isfinite(T_in) & np.isfinite(T_lock) & np.isfinite(dw)
+    n_bad = int((~ok).sum())
+    start = np.zeros(T_in.shape, bool)
+    if not bool(attrs.get("closed", True)) and start.size:
+        start[0] = True  # free initial state (Eq 7.31): not produced by the dynamics
+    keep = ok & ~start
+    mean_speed = float(speed[keep].mean()) if keep.any() else math.nan
+    return Cloud(T_in[keep], T_lock[keep], dw[keep], speed[keep], np.zeros(int(keep.sum()), int),
+                 np.array([mean_speed]), "lap", dict(rf.attrs), n_bad, path,
+                 dict(attrs), int((start & ok).sum()))

@@ -22,8 +22,15 @@ import yaml
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
-from lsd_ocp.fit.extract import T_LOCK_CONVENTION, Cloud, check_points, extract_cloud
+from lsd_ocp.fit.extract import (
+    T_LOCK_CONVENTION,
+    Cloud,
+    check_points,
+    extract_cloud,
+    first_error,
+)
 from lsd_ocp.fit.plate_fit import (
+    BOUNDS,
     FIT_PARAMETERS,
     LOCKED_EXCESS_WEIGHT,
     PlateFit,
@@ -128,15 +135,36 @@ def _fit(cloud: Cloud, base_cfg: Any, **kw: Any) -> PlateFit:
                      base=base_cfg.params(), **kw)
 
 
+def _at_bound(fit: PlateFit) -> list[str]:
+    """Fitted continuous parameters that ended within 0.1 % of the span of a bound."""
+    out = []
+    for n in fit.fitted:
+        lo, hi = BOUNDS[n]
+        v = float(getattr(fit.params, n))
+        if min(v - lo, hi - v) <= 1e-3 * (hi - lo):
+            out.append(n)
+    return out
+
+
 def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds: list[float],
                trend: dict[str, SpeedTrend], source: Path) -> str:
+    left_out = (f"{cloud.n_dropped} unconverged left out" if cloud.kind == "gg" else
+                f"{cloud.n_dropped} non-finite and {cloud.n_start} free-start sample(s) "
+                "(s = 0, Eq 7.31) left out")
     lines = [
         f"passive plate LSD fitted to {source} ({cloud.kind}, {cloud.n} points: "
         f"{int((cloud.T_in > 0).sum())} drive, {int((cloud.T_in < 0).sum())} coast, "
-        f"{int(cloud.locked.sum())} locked; {cloud.n_dropped} unconverged left out)",
+        f"{int(cloud.locked.sum())} locked; {left_out})",
         f"locking torque: {T_LOCK_CONVENTION}",
-        "",
     ]
+    if cloud.kind == "lap":
+        ga = cloud.group_attrs
+        lines.append(f"source lap: {ga.get('mode', '?')} differential, "
+                     f"{float(ga.get('lap_time', math.nan)):.4f} s, mesh step "
+                     f"{float(ga.get('mesh_step', math.nan)):.2f} m; input torque = driven-axle "
+                     "share of gamma_t (coast: the driven-axle brake torque)")
+    lines.append("")
+    bound = _at_bound(fit)
     head = f"{'parameter':<24}{'all points':>12}{'sens.':>10}{'std err':>10}  unit"
     for sp in bin_speeds:
         head += f"{f'{sp:g} m/s':>10}"
@@ -150,6 +178,8 @@ def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds
                if fitted else f"{n:<24}{val:>12.3g}{'fixed':>10}{'':>10}  {unit}")
         for bf in bin_fits:
             row += f"{bf.values[n][0]:>10.1f}"
+        if n in bound:
+            row += "  (at a bound)"
         lines.append(row)
     what = "slipping" if fit.censored else "all"
     rows = [
@@ -172,6 +202,9 @@ def _fmt_table(cloud: Cloud, fit: PlateFit, bin_fits: list[PlateFit], bin_speeds
                      f"{LOCKED_EXCESS_WEIGHT:g} on capacity above their need envelope")
     lines.append("sensitivity: RMS of dT_lock/dp over the cloud [Nm per unit]; friction_faces: "
                  "RMSE rise [Nm] at the nearest other count")
+    if bound:
+        lines.append(f"at a bound of the fit ({', '.join(bound)}): the data do not fix it; a "
+                     "side with only locked points is set by the excess weight (docs/fit.md)")
     if not fit.faces_identifiable:
         lines.append("friction faces: several counts fit equally well (the clutch friction "
                      "does not depend on the clamp load); kept: the count whose ramp angles make "
@@ -280,6 +313,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
                        ("param",), "one-sigma standard error [unit]"),
         "fitted": V(np.array([n in fit.fitted or n == "friction_faces" for n in rows]), "1",
                     ("param",)),
+        "at_bound": V(np.array([n in _at_bound(fit) for n in rows]), "1", ("param",),
+                      "fitted value within 0.1 % of the span of a fit bound"),
     }
     groups: dict[str, dict[str, results.Var]] = {
         "cloud": {
@@ -308,7 +343,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
                    "locked_weight": LOCKED_EXCESS_WEIGHT,
                    "faces_identifiable": fit.faces_identifiable, "wall_time": fit.wall_time,
                    "rmse_by_faces": str(fit.cost_by_faces)},
-        "cloud": {"T_lock_convention": T_LOCK_CONVENTION, "kind": cloud.kind},
+        "cloud": {"T_lock_convention": T_LOCK_CONVENTION, "kind": cloud.kind,
+                  "n_unconverged": cloud.n_dropped, "n_free_start": cloud.n_start},
     }
     if bin_fits:
         groups["bins"] = {
@@ -394,25 +430,52 @@ def _verify_gg(cloud: Cloud, cfg: Path, diffs: dict[str, Path]) -> dict[str, Any
 
 
 def _verify_lap(cloud: Cloud, cfg: Path, diffs: dict[str, Path], d: Path) -> dict[str, Any]:
+    """Transient re-runs on the source's mesh and settings (its ``transient_settings``).
+
+    The NLPs are the source's (mesh, collocation, limits, ``eps_dw``, IPOPT options, the
+    source's road friction); only ``warm_start`` is set to ``locked``, a start point: the
+    passive problem then starts from the locked-axle solution (cold starts from the QSS guess
+    failed on the bend, docs/fit.md), while open and locked ignore it.
+    """
+    from pydantic import ValidationError
+
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.errors import SolverError
     from lsd_ocp.jobs.lap_transient import run_transient
 
     st_json = cloud.attrs.get("transient_settings")
-    settings = TransientSettings.model_validate_json(st_json) if st_json else None
+    if not isinstance(st_json, str) or not st_json.strip():
+        raise InputError(f"{cloud.source}: the lap file stores no transient settings (root "
+                         "attribute transient_settings); cannot re-run it on the same mesh")
+    try:
+        source_settings = TransientSettings.model_validate_json(st_json)
+    except ValidationError as exc:
+        raise InputError(f"{cloud.source}: root attribute transient_settings: "
+                         f"{first_error(exc)}") from None
+    settings = source_settings.model_copy(update={"warm_start": "locked"})
     friction = cloud.group_attrs.get("friction")
+    friction = float(friction) if friction is not None else None
     out: dict[str, Any] = {"metric": "lap_time", "units": "s",
-                           "optimal": float(cloud.group_attrs.get("lap_time", math.nan))}
-    for name, path in diffs.items():
-        arg: Any = path if name == "passive" else name
+                           "optimal": float(cloud.group_attrs.get("lap_time", math.nan)),
+                           "mesh_step": float(cloud.group_attrs.get("mesh_step", math.nan)),
+                           "runs": {}}
+    for name in ("locked", "passive", "open"):
+        arg: Any = diffs["passive"] if name == "passive" else name
+        t0 = time.perf_counter()
         try:
             job = run_transient(cfg, diff=arg, friction=friction, output=d / f"{name}.h5",
                                 settings=settings)
             out[name] = float(job.lap_time)
+            run = {"converged": True, "status": job.ipopt_status,
+                   "iterations": int(job.iterations), "solve_time": float(job.solve_time)}
         except SolverError as exc:
             out[name] = math.nan
             out[f"{name}_error"] = str(exc)
-    best = min(out["open"], out["locked"])
+            run = {"converged": False, "status": str(exc)}
+        run["wall_time"] = time.perf_counter() - t0
+        out["runs"][name] = run
+    refs = [v for v in (out["open"], out["locked"]) if math.isfinite(v)]
+    best = min(refs) if len(refs) == 2 else math.nan
     out["lost_vs_optimal"] = out["passive"] - out["optimal"]
     out["vs_best_open_locked"] = out["passive"] - best
     out["difference_units"] = "s (positive: slower)"
@@ -430,7 +493,11 @@ def _fmt_verify(v: dict[str, Any]) -> str:
                 f"{v['lost_vs_optimal'][k]:>10.3f}{v['vs_best_open_locked'][k]:>10.3f}")
     else:
         lines.append("lap time [s]: " + ", ".join(
-            f"{n} {v[n]:.3f}" for n in ("optimal", "passive", "open", "locked")))
-        lines.append(f"passive - optimal: {v['lost_vs_optimal']:+.3f} s; passive - best of "
-                     f"open/locked: {v['vs_best_open_locked']:+.3f} s")
+            f"{n} {v[n]:.4f}" for n in ("optimal", "passive", "open", "locked")))
+        lines.append(f"passive - optimal: {v['lost_vs_optimal'] * 1e3:+.2f} ms; passive - best "
+                     f"of open/locked: {v['vs_best_open_locked'] * 1e3:+.2f} ms")
+        for n, run in v.get("runs", {}).items():
+            lines.append(f"  {n}: " + (f"{run['status']}, {run['iterations']} iterations, "
+                                       f"{run['wall_time']:.1f} s" if run["converged"] else
+                                       f"FAILED ({run['status']})"))
     return "\n".join(lines)
