@@ -5,7 +5,8 @@ Cases: ``bend`` (90-degree bend, optimal LSD, 0.5 m mesh) and ``brands`` (Brands
 optimal LSD, 3 m mesh, periodic).  Each case runs in its own process so that the peak RSS is
 that case's.  Targets (issue 5): bend <= 10 s; Brands Hatch <= 60 s and <= 1 GB on 2 cores.
 
-Run: ``python benchmarks/lap.py [bend|brands|all] [--mode optimal] [--step M]``
+Run: ``python benchmarks/lap.py [bend|brands|all] [--mode optimal] [--step M]
+[--derivatives auto|jit|virtual|expand] [--sequence 2.0 ...]``
 (prints figures; no assertions).
 """
 
@@ -22,9 +23,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from _util import ROOT, peak_rss_mib
 
 CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0)}
+#: Default mesh sequences (coarser steps solved first) per case.
+SEQUENCES: dict[str, list[float]] = {"bend": [], "brands": []}
 
 
-def run_case(name: str, mode: str, step: float | None) -> None:
+def run_case(name: str, mode: str, step: float | None, derivatives: str,
+             sequence: list[float]) -> None:
     """Solve one case in this process and print its figures."""
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.jobs.lap import load_lap_config
@@ -35,14 +39,15 @@ def run_case(name: str, mode: str, step: float | None) -> None:
     t0 = time.perf_counter()
     cfg, _ = load_lap_config(ROOT / "tracks" / f"{track_name}.yaml")
     track = cfg.source.build(cfg.name)
-    st = TransientSettings(step=step)
+    st = TransientSettings(step=step, derivatives=derivatives, mesh_sequence=sequence)
     msgs: list[str] = []
     res, prob, build = solve_transient(cfg.vehicle, track, st, mode=mode, friction=cfg.friction,
                                        progress=msgs.append)
     wall = time.perf_counter() - t0
     a = res.attrs
     print(f"{name}: {track.length:.0f} m, {mode} LSD, {prob.colloc.scheme}-{prob.colloc.degree} "
-          f"at {prob.h:.2f} m ({prob.N} intervals)")
+          f"at {prob.h:.2f} m ({prob.N} intervals), derivatives {a['derivatives']}, "
+          f"mesh sequence {sequence or 'none'}")
     print(f"  NLP: {prob.n_variables} variables, {prob.n_constraints} constraints")
     print(f"  status {res.ipopt_status}, {res.iterations} IPOPT iterations, "
           f"time {res.lap_time:.3f} s (guess: {a['guess']})")
@@ -61,13 +66,20 @@ def main() -> None:
     ap.add_argument("case", nargs="?", default="all", choices=[*CASES, "all"])
     ap.add_argument("--mode", default="optimal", choices=["open", "locked", "optimal"])
     ap.add_argument("--step", type=float, default=None, help="mesh step [m] (default per case)")
+    ap.add_argument("--derivatives", default="auto", choices=["auto", "jit", "virtual", "expand"])
+    ap.add_argument("--sequence", type=float, nargs="*", default=None,
+                    help="coarser mesh steps solved first [m] (default per case)")
     ap.add_argument("--inproc", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case != "all" and args.inproc:
-        run_case(args.case, args.mode, args.step)
+        seq = SEQUENCES[args.case] if args.sequence is None else args.sequence
+        run_case(args.case, args.mode, args.step, args.derivatives, seq)
         return
     for case in CASES if args.case == "all" else [args.case]:
-        cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc"]
+        cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc",
+               "--derivatives", args.derivatives]
+        if args.sequence is not None:
+            cmd += ["--sequence", *map(str, args.sequence)]
         if args.step:
             cmd += ["--step", str(args.step)]
         subprocess.run(cmd, check=False)

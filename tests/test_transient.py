@@ -89,8 +89,13 @@ def test_layout_and_names(tm):
     assert not f.has_free()
 
 
-def test_steady_state_loads_are_equilibrium_and_match_7dof(car, tyre, tm):
-    """At a steady turn Fz = Fz_ss (Eq 7.1), and the trim equals the 7-DOF model's (open diff)."""
+def test_steady_state_loads_are_equilibrium_and_match_7dof(car, tyre):
+    """At a steady turn Fz = Fz_ss (Eq 7.1), and the trim equals the 7-DOF model's (open diff).
+
+    The 7-DOF model drives the rear axle only; the Chapter 7 model's smooth drive/brake split
+    (EPS_GAMMA) blends in the brake split below ~EPS_GAMMA of torque, so the comparison uses a
+    sharp switch (1e-3 Nm) to compare the equations themselves."""
+    tm = build_transient_vehicle(car, tyre, eps_gamma=1e-3)
     U, delta = 20.0, 0.03
     z = _steady_turn_ch7(tm, U, delta)
     x = [U, z[0], z[1], *z[3:7], *z[7:11], 0.0, 0.0, 0.0]

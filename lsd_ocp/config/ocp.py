@@ -9,6 +9,7 @@ homotopy settings and the IPOPT options.  Every value is SI.
 
 from __future__ import annotations
 
+import itertools
 from typing import Literal
 
 from pydantic import Field, field_validator
@@ -89,9 +90,17 @@ class TransientSettings(StrictModel):
         "the wheel-speed split that reproduces its bias), so the optimal LSD starts no slower "
         "than locked; 'none' starts from the guess",
     )
+    clutch_law: Literal["stick_slip", "tanh"] = Field(
+        "stick_slip",
+        description="optimal and passive modes: 'stick_slip' applies the bias that keeps the "
+        "driven wheels together, clipped at the clutch capacity (stiffness J_w / 10 ms; "
+        "ocp/problem.py stick_slip_bias); 'tanh' the regularised Coulomb law -T_cap "
+        "tanh(dw / eps_dw), whose stiffness made IPOPT take 5-10x more iterations (docs/ocp.md)",
+    )
     eps_dw: PositiveFloat = Field(
         0.05,
-        description="optimal mode: width of the sign law T_bias = -T_mag tanh(dw / eps_dw) "
+        description="clutch_law 'tanh', optimal mode: width of the sign law T_bias = -T_mag "
+        "tanh(dw / eps_dw) "
         "[rad/s] (Eq 7.14; as models/smooth.py EPS_DW)",
     )
     homotopy_eps_dw: list[PositiveFloat] = Field(
@@ -113,7 +122,36 @@ class TransientSettings(StrictModel):
     nominal_time: PositiveFloat | None = Field(
         None, description="time that normalises the objective [s]; default: the guess's time"
     )
+    mesh_sequence: list[PositiveFloat] = Field(
+        default_factory=list,
+        description="coarser mesh steps [m] solved first, each solution interpolated onto the "
+        "next mesh as its initial guess (e.g. [2.0] before a 0.5 m manoeuvre); empty: solve "
+        "on 'step' directly",
+    )
+    derivatives: Literal["auto", "jit", "virtual", "expand"] = Field(
+        "auto",
+        description="how the NLP and its derivatives are evaluated: 'jit' compiles the point "
+        "model and its derivatives with the system C compiler (fastest iterations, a few "
+        "seconds of compiling per differential mode); 'virtual' evaluates the mapped point "
+        "model in CasADi's virtual machine (no compiler needed, slower derivatives); 'expand' "
+        "expands the whole NLP to one SX graph (fast, but build time and memory grow with the "
+        "mesh); 'auto' is 'jit' when a C compiler is found, else 'virtual' (docs/ocp.md)",
+    )
+    threads: int = Field(
+        1, ge=1, le=64,
+        description="threads that evaluate the mapped point model (IPOPT and MUMPS stay "
+        "serial); more than 1 helps only when cores are free",
+    )
     ipopt: IpoptSettings = Field(default_factory=IpoptSettings)
+
+    @field_validator("mesh_sequence")
+    @classmethod
+    def _coarse_first(cls, v: list[float]) -> list[float]:
+        if len(v) > 5:
+            raise ValueError(f"at most 5 mesh steps, got {len(v)}")
+        if any(b >= a for a, b in itertools.pairwise(v)):
+            raise ValueError(f"must be decreasing (coarsest first), got {v}")
+        return v
 
     @field_validator("homotopy_eps_dw", "homotopy_friction")
     @classmethod

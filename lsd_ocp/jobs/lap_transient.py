@@ -11,6 +11,7 @@ leaves no partial file.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -64,21 +65,32 @@ def _models(car: Any, mode: str, settings: Any) -> Any:
     from lsd_ocp.models.tyre import build_tyre_function
     from lsd_ocp.ocp.problem import build_ocp_model
 
+    backend = _backend(settings)
     key = (car.model_dump_json(), mode, settings.max_bias, settings.max_wheel_torque,
-           settings.min_speed)
+           settings.min_speed, settings.clutch_law, backend == "jit")
     hit = _MODEL_CACHE.get(key)
     if hit is not None:
         return hit
     tm = build_transient_vehicle(car, build_tyre_function(car.tyre))
     diff = build_differential(car.differential, dynamic=True) if mode == "passive" else None
     try:
-        model = build_ocp_model(tm, mode, settings, diff)
+        model = build_ocp_model(tm, mode, settings, diff, jit=backend == "jit")
     except ValueError as exc:
         raise InputError(str(exc)) from None
     if len(_MODEL_CACHE) > 8:
         _MODEL_CACHE.clear()
     _MODEL_CACHE[key] = model
     return model
+
+
+def _backend(settings: Any) -> str:
+    """The evaluation back end of ``settings.derivatives`` (:mod:`lsd_ocp.ocp.backend`)."""
+    from lsd_ocp.ocp.backend import resolve
+
+    try:
+        return resolve(settings.derivatives)
+    except ValueError as exc:
+        raise InputError(f"transient.{exc}") from None
 
 
 def solve_transient(car: Any, track: Any, settings: Any, *, mode: str, friction: float = 1.0,
@@ -96,13 +108,17 @@ def solve_transient(car: Any, track: Any, settings: Any, *, mode: str, friction:
 
 
 def _solution_key(car: Any, track: Any, settings: Any, mode: str, friction: float) -> tuple:
-    return (car.model_dump_json(), track.name, float(track.length), bool(track.closed),
-            float(track.kappa.sum()), settings.model_dump_json(), mode, float(friction))
+    # the locked problem does not depend on the car's differential or the diff setting
+    car_json = json.dumps(car.model_dump(mode="json", exclude={"differential"}), sort_keys=True)
+    st_json = settings.model_copy(update={"diff": "locked"}).model_dump_json()
+    return (car_json, track.name, float(track.length), bool(track.closed),
+            float(track.kappa.sum()), st_json, mode, float(friction))
 
 
 def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
            say: Callable[[str], None]) -> tuple:
     from lsd_ocp.ocp.guess import (
+        guess_from_mesh,
         guess_from_profile,
         guess_from_solution,
         qss_profile,
@@ -112,9 +128,15 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     from lsd_ocp.ocp.result import make_result
     from lsd_ocp.ocp.solve import build_solver, solve
 
+    if mode == "locked":
+        hit = _SOLUTION_CACHE.get(_solution_key(car, track, settings, mode, friction))
+        if hit is not None:
+            say("locked solution reused from this process")
+            return hit
     t0 = time.perf_counter()
     pre_iter, pre_time, pre_build = 0, 0.0, 0.0
     model = _models(car, mode, settings)
+    final_eps = settings.eps_dw
     s_nodes, s_c, _ = mesh(track, settings)
     source = settings.guess
     prof = None
@@ -127,8 +149,19 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     if prof is None:
         prof = simple_profile(track, car, friction)
     guess = guess_from_profile(model, prof, track, s_nodes, s_c)
-    if mode == "optimal" and settings.warm_start == "locked":
-        say("optimal LSD: solving the locked axle first (warm start)")
+    sequence = [h for h in settings.mesh_sequence if h > settings.mesh_step(bool(track.closed))]
+    if sequence:
+        coarse = settings.model_copy(update={"step": sequence[-1],
+                                             "mesh_sequence": sequence[:-1]})
+        say(f"{mode}: solving on a {sequence[-1]:g} m mesh first (mesh sequence)")
+        cres, cprob, cout, cbuild = _solve(car, track, coarse, mode, friction, say)
+        pre_iter, pre_time, pre_build = cres.iterations, cres.solve_time, cbuild
+        if cres.converged:
+            guess = guess_from_mesh(cprob, cout.v, s_nodes, s_c, cres.lap_time)
+            source = f"{sequence[-1]:g} m solution"
+        t0 = time.perf_counter()
+    elif mode in ("optimal", "passive") and settings.warm_start == "locked":
+        say(f"{mode} differential: solving the locked axle first (warm start)")
         key = _solution_key(car, track, settings, "locked", friction)
         hit = _SOLUTION_CACHE.get(key)
         if hit is None:
@@ -144,23 +177,27 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
                 Zc, np.repeat(W, d, axis=1), track.kappa_at(lprob.s_colloc.ravel())[None, :],
                 lprob.p0[:2])[1], dtype=float).ravel()
             guess = {**guess_from_solution(model, lprob.model, Zn, Zc, W, lres["T_bias"], Tc,
-                                           settings.eps_dw), "time": lres.lap_time}
+                                           final_eps, settings.clutch_law == "stick_slip"),
+                     "time": lres.lap_time}
             source = "locked solution"
         t0 = time.perf_counter()
     start_friction = settings.homotopy_friction[0] if settings.homotopy_friction else friction
     problem = build_problem(model, track, settings, guess, friction=start_friction)
     say(f"{mode}: NLP of {problem.n_variables} variables, {problem.n_constraints} constraints")
-    _, solver_build = build_solver(problem, settings.ipopt)
+    backend = _backend(settings)
+    expand = backend == "expand"
+    _, solver_build = build_solver(problem, settings.ipopt, expand=expand)
     build_time = time.perf_counter() - t0 + pre_build
-    steps: list[tuple[float, float]] = [(f, settings.eps_dw) for f in settings.homotopy_friction]
+    steps: list[tuple[float, float]] = [(f, final_eps) for f in settings.homotopy_friction]
     if mode == "optimal":
         steps += [(friction, e) for e in settings.homotopy_eps_dw]
-    steps.append((friction, settings.eps_dw))
+    steps.append((friction, final_eps))
     x0, lam_x, lam_g = None, None, None
     total_iter, total_time, outcome = pre_iter, pre_time, None
     for k, (fr, eps) in enumerate(steps):
         problem.set_parameters(friction=fr, eps_dw=eps)
-        outcome = solve(problem, settings.ipopt, x0=x0, lam_x0=lam_x, lam_g0=lam_g)
+        outcome = solve(problem, settings.ipopt, x0=x0, lam_x0=lam_x, lam_g0=lam_g,
+                        expand=expand)
         total_iter += outcome.iterations
         total_time += outcome.solve_time
         say(f"{mode} step {k + 1}/{len(steps)} (friction {fr:g}, eps_dw {eps:g}): "
@@ -171,6 +208,7 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
         "converged": outcome.converged, "status": outcome.status, "iterations": total_iter,
         "solve_time": total_time,
         "attrs": {"build_time": build_time, "solver_build_time": solver_build,
+                  "derivatives": backend, "threads": int(settings.threads),
                   "guess": source, "guess_time": float(guess["time"]),
                   "homotopy_steps": len(steps),
                   **{f"ipopt_{k}": v for k, v in outcome.stats.items()

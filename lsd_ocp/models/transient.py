@@ -39,9 +39,12 @@ from lsd_ocp.models.vehicle import (
 )
 
 #: Torque width of the smooth switch of the front/rear split k_p between braking and driving,
-#: Nm (small against the kNm torques of a manoeuvre; the wheel torques are continuous anyway
-#: because they vanish at gamma_t = 0).
-EPS_GAMMA = 10.0
+#: Nm.  The per-axle torques k_p gamma_t are continuous but have a kink at gamma_t = 0; a
+#: narrow switch (10 Nm was tried) turns it into a near-kink of curvature ~1/EPS_GAMMA that the
+#: OCP crosses at every drive/brake transition, and IPOPT then needed twice the iterations
+#: (docs/ocp.md).  200 Nm moves at most |gamma_t| |k_drive - k_brake| / 2 <= 65 Nm between the
+#: axles, only while |gamma_t| < 200 Nm (a few % of the braking torques).
+EPS_GAMMA = 200.0
 
 __all__ = [
     "EPS_GAMMA",
@@ -146,6 +149,8 @@ class TransientModel:
         Load lag [s].
     car : Any
         The car configuration used.
+    eps_gamma : float
+        Width of the drive/brake switch of the torque split [Nm].
     """
 
     function: ca.Function
@@ -160,6 +165,7 @@ class TransientModel:
     k_brake: float
     tau_z: float
     car: Any = field(repr=False)
+    eps_gamma: float = EPS_GAMMA
 
     @property
     def n_x(self) -> int:
@@ -173,7 +179,8 @@ class TransientModel:
 
 
 def build_transient_vehicle(car, tyre: ca.Function, *,
-                            symbolic: Literal["SX", "MX"] = "SX") -> TransientModel:
+                            symbolic: Literal["SX", "MX"] = "SX",
+                            eps_gamma: float = EPS_GAMMA) -> TransientModel:
     """Assemble the Chapter 7 model into one ``casadi.Function`` named ``"vehicle_ch7"``.
 
     Parameters
@@ -185,6 +192,8 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
         four corners.
     symbolic : {"SX", "MX"}
         Symbol type used to build the Function.
+    eps_gamma : float
+        Width of the drive/brake switch of the torque split [Nm] (:data:`EPS_GAMMA`).
 
     Returns
     -------
@@ -221,7 +230,7 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
     kap = S.sym("kappa_track")
     p = S.sym("p", 1)
     outs = _transient_equations(x, u, kap, p, cp, lp, tyre, k_drive, k_brake,
-                                float(lim.load_lag), layout)
+                                float(lim.load_lag), layout, eps_gamma)
     f = ca.Function("vehicle_ch7", [x, u, kap, p], [outs[k] for k in TRANSIENT_OUTPUTS],
                     ["x", "u", "kappa_track", "p"], list(TRANSIENT_OUTPUTS))
     if f.has_free():
@@ -233,11 +242,13 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
         function=f, x_names=_X_NAMES, u_names=_U_NAMES, x_units=_X_UNITS, u_units=_U_UNITS,
         x_scale=np.asarray(x_scale), u_scale=np.asarray(u_scale), layout=layout,
         k_drive=k_drive, k_brake=k_brake, tau_z=float(lim.load_lag), car=car,
+        eps_gamma=float(eps_gamma),
     )
 
 
 def _transient_equations(x, u, kap, p, cp: ChassisParams, lp: LoadParams, tyre: ca.Function,
-                         k_drive: float, k_brake: float, tau_z: float, layout: str) -> dict:
+                         k_drive: float, k_brake: float, tau_z: float, layout: str,
+                         eps_gamma: float = EPS_GAMMA) -> dict:
     """Symbolic Chapter 7 equations; returns a dict of named outputs."""
     U, V, r = x[0], x[1], x[2]
     omega = [x[3 + i] for i in range(4)]
@@ -251,7 +262,7 @@ def _transient_equations(x, u, kap, p, cp: ChassisParams, lp: LoadParams, tyre: 
     Fx = [res["Fx"][i] for i in range(4)]
     Fy = [res["Fy"][i] for i in range(4)]
 
-    k_p = torque_split(gamma_t, k_drive, k_brake)
+    k_p = torque_split(gamma_t, k_drive, k_brake, eps_gamma)
     T = wheel_torques(gamma_t, T_bias, k_p, layout)
     omega_dot = [(T[i] - Fx[i] * cp.radii[i]) / cp.J_w for i in range(4)]
 

@@ -189,22 +189,59 @@ LOCKED_MARGIN_FACTOR = 1.25
 LOCKED_MARGIN_NM = 50.0
 
 
+def passive_capacity(model: Any, gamma_t: np.ndarray) -> np.ndarray:
+    """Static clutch capacity [Nm] of a passive model's differential at ``gamma_t`` [Nm]
+    (locked, ``dw = 0``; the driven axle's share of ``gamma_t`` is the input torque, as in
+    :func:`lsd_ocp.ocp.problem.build_ocp_model`)."""
+    from lsd_ocp.models.differential import build_differential
+    from lsd_ocp.models.transient import torque_split
+
+    tm = model.transient
+    static = build_differential(tm.car.differential, dynamic=False)
+    g = np.asarray(gamma_t, dtype=float).ravel()
+    k_p = np.array([float(torque_split(v, tm.k_drive, tm.k_brake, tm.eps_gamma)) for v in g])
+    T_in = k_p * g if tm.layout == "rwd" else (1.0 - k_p) * g
+    f = static.function.map(g.size)
+    out = f(T_in[None, :], np.zeros((1, g.size)), np.zeros((0, g.size)), np.zeros((0, g.size)))
+    return np.array(out[1], dtype=float).ravel()
+
+
 def guess_from_solution(model: Any, src_model: Any, Zn: np.ndarray, Zc: np.ndarray,
                         W: np.ndarray, T_bias_n: np.ndarray, T_bias_c: np.ndarray,
-                        eps_dw: float) -> dict:
+                        eps_dw: float, stick: bool = True) -> dict:
     """Map a solution of ``src_model`` (same mesh) onto the states of ``model``, by name.
 
     A locked solution becomes an optimal-LSD guess that reproduces it: the driven wheels
     split around the axle speed by ``dw = -eps_dw atanh(T_bias / T_mag)`` with the magnitude
     ``T_mag = LOCKED_MARGIN_FACTOR |T_bias| + LOCKED_MARGIN_NM``, so that
     ``-T_mag tanh(dw / eps_dw)`` equals the locked bias.  ``T_bias_n`` / ``T_bias_c`` are the
-    source's bias at the nodes / collocation points [Nm].
+    source's bias at the nodes / collocation points [Nm].  With the stick-slip clutch law
+    (``stick``) the wheels stay together (``dw = 0``), which that law maps to the locked bias
+    as long as it is within the capacity.  For a passive model the magnitude
+    is the clutch's static capacity (:func:`passive_capacity`) and the lagged capacity state
+    starts at it; where the locked bias exceeds it the guess slips (``dw`` clipped at
+    ``eps_dw atanh(0.999)``).
     """
 
     def convert(Z: np.ndarray, T_bias: np.ndarray) -> np.ndarray:
         src = {name: Z[i] for i, name in enumerate(src_model.z_names)}
-        T_mag = LOCKED_MARGIN_FACTOR * np.abs(T_bias) + LOCKED_MARGIN_NM
-        dw = -eps_dw * np.arctanh(np.clip(T_bias / T_mag, -0.999, 0.999))
+        if model.mode == "passive":
+            # the clutch decides: the split that gives the locked bias where the capacity
+            # allows it, a slipping axle (|dw| of a few eps_dw) where it does not
+            T_mag = passive_capacity(model, src["gamma_t"]) + 1e-6
+            for i, name in enumerate(model.diff.x_names):
+                src[name] = T_mag if model.diff.x_units[i] == "Nm" else np.full_like(
+                    T_mag, float(model.diff.x0[i]))
+        elif stick:
+            # on the edge of sticking: the locked bias is kept, and the capacity's gradient
+            # says at once where letting the wheels slip would pay
+            T_mag = np.abs(T_bias)
+        else:
+            T_mag = LOCKED_MARGIN_FACTOR * np.abs(T_bias) + LOCKED_MARGIN_NM
+        if stick:  # the stick-slip law holds the locked bias with the wheels together
+            dw = np.zeros_like(T_bias)
+        else:
+            dw = -eps_dw * np.arctanh(np.clip(T_bias / T_mag, -0.999, 0.999))
         for pair, (a, b) in (("omega34", ("omega3", "omega4")),
                              ("omega12", ("omega1", "omega2"))):
             if pair in src:
@@ -217,8 +254,36 @@ def guess_from_solution(model: Any, src_model: Any, Zn: np.ndarray, Zc: np.ndarr
             out[i] = src[name]
         return out
 
+    Zn_o, Zc_o = convert(Zn, T_bias_n), convert(Zc, T_bias_c)
     Wo = np.zeros((model.n_w, W.shape[1]))
     for i, name in enumerate(model.w_names):
         if name in src_model.w_names:
             Wo[i] = W[src_model.w_names.index(name)]
-    return {"Zn": convert(Zn, T_bias_n), "Zc": convert(Zc, T_bias_c), "W": Wo}
+    return {"Zn": Zn_o, "Zc": Zc_o, "W": Wo}
+
+
+def guess_from_mesh(problem: Any, v: np.ndarray, s_nodes: np.ndarray, s_colloc: np.ndarray,
+                    time: float) -> dict:
+    """A solution on ``problem``'s mesh, interpolated onto another mesh (mesh sequencing).
+
+    States are interpolated linearly in ``s`` through the source's nodes and collocation
+    points (periodically on a closed track); each target interval takes the rate of the source
+    interval that contains its midpoint.  ``time`` [s] is the source's time.
+    """
+    Zn, Zc, W = (np.array(a, dtype=float) for a in problem.unpack(v))
+    s_src = np.concatenate([problem.s_nodes, problem.s_colloc.ravel()])
+    Z_src = np.concatenate([Zn, Zc], axis=1)
+    order = np.argsort(s_src, kind="stable")
+    s_src, Z_src = s_src[order], Z_src[:, order]
+    s_src, first = np.unique(s_src, return_index=True)
+    Z_src = Z_src[:, first]
+    L = float(problem.s_nodes[-1])
+    period = L if problem.closed else None
+
+    def at(s: np.ndarray) -> np.ndarray:
+        return np.vstack([np.interp(s, s_src, z, period=period) for z in Z_src])
+
+    mid = 0.5 * (s_nodes[1:] + s_nodes[:-1])
+    k = np.clip(np.searchsorted(problem.s_nodes, mid, side="right") - 1, 0, problem.N - 1)
+    return {"Zn": at(s_nodes), "Zc": at(np.asarray(s_colloc).ravel()), "W": W[:, k],
+            "time": float(time)}

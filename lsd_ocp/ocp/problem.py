@@ -26,22 +26,32 @@ Differential modes (``T_bias = T_left - T_right`` of the driven axle, ``dw = ome
 * ``open``: ``T_bias = 0``;
 * ``locked``: ``omega_L = omega_R`` exactly (one state fewer); the bias is the torque that
   keeps the wheels together, ``T_bias = (F_xL - F_xR) R`` (reported, not a variable);
-* ``optimal``: ``T_bias = -T_mag tanh(dw / eps_dw)`` with ``0 <= T_mag <= max_bias``: the sign
+* ``optimal``: a clutch whose capacity ``0 <= T_mag <= max_bias`` is the control: by default
+  (``clutch_law: stick_slip``) the law of :func:`stick_slip_bias` with ``T_cap = T_mag``,
+  or (``clutch_law: tanh``) ``T_bias = -T_mag tanh(dw / eps_dw)``; either way the sign
   condition of Eq 7.14 holds by construction, without a complementarity constraint;
-* ``passive``: ``T_bias`` from a differential model (``"diff"`` Function) fed with the driven
-  axle's share of ``gamma_t`` as input torque (``k_p gamma_t`` for RWD: positive on drive,
-  negative on braking) and ``dw``, its lag states integrated with the vehicle.
+* ``passive``: the clutch capacity (and any viscous torque) from a differential model
+  (``"diff"`` Function) fed with the driven axle's share of ``gamma_t`` as input torque
+  (``k_p gamma_t`` for RWD: positive on drive, negative on braking) and ``dw``, its lag states
+  integrated with the vehicle; the clutch acts by the stick-slip law of
+  :func:`stick_slip_bias` (the bias that keeps the wheels together, clipped at the capacity),
+  or with ``clutch_law: tanh`` by the model's own regularised Coulomb law.
 """
 
 from __future__ import annotations
 
+import functools
+import os
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from lsd_ocp.models.loads import load_params, normal_loads
+from lsd_ocp.models.smooth import smooth_max, smooth_min
 from lsd_ocp.models.transient import TransientModel, torque_split
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
 from lsd_ocp.ocp.collocation import Collocation, collocation
@@ -136,7 +146,8 @@ class OcpModel:
         return self.z_names.index(name)
 
 
-def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = None) -> OcpModel:
+def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = None, *,
+                    jit: bool = False) -> OcpModel:
     """Wrap the Chapter 7 model for one differential mode (see the module docstring).
 
     Parameters
@@ -149,6 +160,9 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         ``max_bias``, ``max_wheel_torque`` and ``min_speed`` are used.
     diff : DiffModel, optional
         Passive mode: a ``build_differential(cfg, dynamic=True)`` model without inputs.
+    jit : bool
+        Compile ``"ocp_rhs"`` and the derivative functions CasADi generates from it to C with
+        the system compiler (:func:`jit_options`); the mapped NLP then evaluates compiled code.
 
     Returns
     -------
@@ -239,22 +253,35 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     dw = om[iL] - om[iR]
     T_cap = ca.SX(0.0)
     xd_dot: list = []
+    stick = getattr(settings, "clutch_law", "stick_slip") == "stick_slip"
+    T_visc = ca.SX(0.0)
     if mode == "optimal":
         T_cap = z[n_phys + 2]
-        T_bias = -T_cap * ca.tanh(dw / eps_dw)
+        T_bias = ca.SX(0.0) if stick else -T_cap * ca.tanh(dw / eps_dw)
     elif mode == "passive":
-        k_p = torque_split(gamma_t, tm.k_drive, tm.k_brake)
+        k_p = torque_split(gamma_t, tm.k_drive, tm.k_brake, tm.eps_gamma)
         T_in = k_p * gamma_t if rwd else (1.0 - k_p) * gamma_t
         xd = z[n_phys + 2:n_phys + 2 + n_d]
         dres = diff.function(T_in=T_in, dw=dw, x=xd, u=ca.SX(0, 1))
-        T_bias, T_cap = dres["T_bias"], dres["T_cap"]
+        T_cap = dres["T_cap"]
+        # the model's bias = clutch part -T_cap tanh(dw / eps) + viscous part (VC / VCP)
+        T_visc = dres["T_bias"] + T_cap * ca.tanh(dw / diff.eps_dw)
         xd_dot = [dres["xdot"][i] for i in range(n_d)]
+        T_bias = ca.SX(0.0) if stick else dres["T_bias"]
     else:
         T_bias = ca.SX(0.0)
     x14 = ca.vertcat(U, V, r, *om, *Fz, 0.0, n, psi)
     res = tm.function(x=x14, u=ca.vertcat(delta, gamma_t, T_bias), kappa_track=kap, p=lam)
     xdot, Sf = res["xdot"], res["Sf"]
     om_dot = [xdot[3 + i] for i in range(4)]
+    applied = stick and mode in ("optimal", "passive")
+    if applied:  # the bias of the stick-slip law, from the accelerations without it
+        T_bias = T_visc + stick_slip_bias(-cp.J_w * (om_dot[iL] - om_dot[iR]) - T_visc, dw,
+                                          T_cap, cp.J_w)
+        # the bias enters only the two driven wheels' spin equations, linearly (Eq 7.3)
+        om_dot = list(om_dot)
+        om_dot[iL] = om_dot[iL] + T_bias / (2.0 * cp.J_w)
+        om_dot[iR] = om_dot[iR] - T_bias / (2.0 * cp.J_w)
     if mode == "locked":
         # the bias that keeps the driven wheels together: J_w (om_dot_L - om_dot_R) = T_bias - ...
         T_bias = -cp.J_w * (om_dot[iL] - om_dot[iR])
@@ -264,6 +291,11 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
             *[(T_bias / 2.0 if i == iL else -T_bias / 2.0 if i == iR else 0.0) for i in range(4)]
         )
         T_cap = ca.fabs(T_bias)
+    elif applied:
+        om_states_dot = om_dot
+        T_wheel = res["T_wheel"] + ca.vertcat(
+            *[(T_bias / 2.0 if i == iL else -T_bias / 2.0 if i == iR else 0.0) for i in range(4)]
+        )
     else:
         om_states_dot = om_dot
         T_wheel = res["T_wheel"]
@@ -272,7 +304,8 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     dzds = dzdt * Sf
     path = ca.vertcat(res["power"] / lim.max_power, res["n_front"], res["n_rear"])
     rhs = ca.Function("ocp_rhs", [z, w, kap, p], [dzds, Sf, path],
-                      ["z", "w", "kappa_track", "p"], ["dzds", "Sf", "path"])
+                      ["z", "w", "kappa_track", "p"], ["dzds", "Sf", "path"],
+                      jit_options() if jit else {})
     outs = {
         "omega": ca.vertcat(*om), "T_bias": T_bias, "dw": dw,
         "N_diff": diff_yaw_moment(T_bias, t_drv, R_drv), "Sf": Sf,
@@ -297,6 +330,57 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         rhs=rhs, outputs=outputs, load_residual=load_residual, transient=tm, diff=diff,
         max_power=float(lim.max_power),
     )
+
+
+#: Passive mode: time constant [s] with which a stuck clutch pulls the driven wheels together
+#: (the stiffness of :func:`stick_slip_bias` is ``J_w / STICK_TIME_CONSTANT``).  10 ms is fast
+#: against the chassis (yaw time constants of 0.1-1 s) but, unlike the 50 us of the tanh law
+#: at a 2 kNm capacity, not stiff on a 2-3 m mesh.
+STICK_TIME_CONSTANT = 0.01
+#: Torque width [Nm] of the smooth clip of :func:`stick_slip_bias` (1 % of a typical capacity).
+EPS_CLIP_NM = 20.0
+
+
+def stick_slip_bias(T_need, dw, T_cap, J_w: float, tau: float = STICK_TIME_CONSTANT,
+                    eps: float = EPS_CLIP_NM):
+    """Clutch bias of a passive differential as a stick-slip law (used by the OCP) [Nm].
+
+    ``T_bias = clip(T_need - (J_w / tau) dw, -T_cap, T_cap)`` with a smooth clip of width
+    ``eps`` [Nm].  ``T_need`` [Nm] is the bias that gives both driven wheels the same spin
+    acceleration (the exact locked axle's bias, as in the locked mode); ``dw`` [rad/s] =
+    omega_L - omega_R; ``T_cap`` >= 0 [Nm] the clutch capacity (Eq 3.1-3.13, lag Eq 3.52).
+    Stuck (``|T_need| < T_cap``): the wheels are pulled together, ``d(dw)/dt = -dw / tau``.
+    Slipping: ``|T_bias| = T_cap`` with the sign that opposes ``dw`` (Eq 7.14), as the
+    Coulomb law ``-T_cap sgn(dw)``.  It replaces the regularised Coulomb law
+    ``-T_cap tanh(dw / eps_dw)``, whose slope ``T_cap / eps_dw`` (40 kNm per rad/s) made the
+    wheel-spin dynamics so stiff that IPOPT needed thousands of iterations.
+    """
+    x = T_need - (J_w / tau) * dw
+    return smooth_min(smooth_max(x, -T_cap, eps), T_cap, eps)
+
+
+def jit_options() -> dict:
+    """CasADi options that compile a Function (and its derivatives) with the system C compiler.
+
+    ``-O1``: on the point model of this module it compiles in a few seconds per derivative
+    function and evaluates about as fast as ``-O3`` (docs/ocp.md).  Sources and libraries go
+    to a temporary directory (:func:`_jit_directory`).
+    """
+    tmp = _jit_directory()
+    return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
+            "jit_name": "lsd_ocp_jit",
+            "jit_options": {"flags": ["-O1"], "verbose": False, "cleanup": True,
+                            "directory": str(tmp) + os.sep}}
+
+
+@functools.cache
+def _jit_directory() -> Path:
+    """``<tmp>/lsd_ocp_jit_<user>``: CasADi writes uniquely named sources and libraries there and
+    removes them when it unloads them (a killed process may leave some behind in ``<tmp>``)."""
+    user = os.environ.get("USER") or os.environ.get("USERNAME") or "user"
+    path = Path(tempfile.gettempdir()) / f"lsd_ocp_jit_{user}"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 # --------------------------------------------------------------------------------------------
@@ -385,10 +469,43 @@ class OcpProblem:
 _NLP_CACHE: dict[tuple, tuple] = {}
 
 
+def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
+    """Sparse matrices that apply the collocation algebra to all intervals at once.
+
+    With ``Zn`` (n_z, N+1) node states and ``Zc`` (n_z, N d) collocation states (interval-major
+    columns), ``h dZ/ds`` at the collocation points is ``Zn[:, :N] @ A + Zc @ B`` and the
+    interval end states are ``Zn[:, :N] @ A_end + Zc @ B_end`` (Lagrange interpolation through
+    the node and the d collocation points); ``E`` (N, N d) repeats a per-interval column at each
+    of its points, and ``w_q`` (N d,) holds the quadrature weights.
+    """
+    d = col.degree
+    A = np.zeros((N, N * d))
+    B = np.zeros((N * d, N * d))
+    A_end = np.zeros((N, N))
+    B_end = np.zeros((N * d, N))
+    E = np.zeros((N, N * d))
+    for k in range(N):
+        c0 = k * d
+        A[k, c0:c0 + d] = col.C[0, :]
+        B[c0:c0 + d, c0:c0 + d] = col.C[1:, :]
+        A_end[k, k] = col.D[0]
+        B_end[c0:c0 + d, k] = col.D[1:]
+        E[k, c0:c0 + d] = 1.0
+    return {"A": ca.DM(ca.sparsify(ca.DM(A))), "B": ca.DM(ca.sparsify(ca.DM(B))),
+            "A_end": ca.DM(ca.sparsify(ca.DM(A_end))), "B_end": ca.DM(ca.sparsify(ca.DM(B_end))),
+            "E": ca.DM(ca.sparsify(ca.DM(E))), "w_q": np.tile(np.asarray(col.B, dtype=float), N)}
+
+
 def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
-                  regularisation: float) -> tuple:
-    """MX expressions of the NLP (cached per structure)."""
-    key = (id(model), col.scheme, col.degree, N, closed, float(regularisation))
+                  regularisation: float, threads: int = 1) -> tuple:
+    """MX expressions of the NLP (cached per structure).
+
+    The distance-domain model ``"ocp_rhs"`` (SX) is mapped over all ``N d`` collocation points
+    at once; the collocation algebra is linear and applied with the sparse matrices of
+    :func:`collocation_matrices`.  Mapping the point model (rather than a whole interval) keeps
+    the derivative sweeps of CasADi's sparse AD to the few inputs of one point.
+    """
+    key = (id(model), col.scheme, col.degree, N, closed, float(regularisation), int(threads))
     hit = _NLP_CACHE.get(key)
     if hit is not None and hit[0] is model:
         return hit[1:]
@@ -402,64 +519,39 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     n_p = 4 + N * d + 1
     p = ca.MX.sym("p", n_p)
     lam_eps, h, T_nom = p[0:2], p[2], p[3]
-    kap_c = ca.reshape(p[4:4 + N * d], d, N)
+    kap_c = ca.reshape(p[4:4 + N * d], 1, N * d)
     kap_0 = p[4 + N * d]
 
-    interval = _interval_function(model, col)
-    F = interval.map(N)
-    out = F(z0=Zn[:, :N], Zc=Zc, w=Wv, kappa=kap_c, p=lam_eps, h=h)
-    g_def = ca.vec(out["defect"])
-    g_con = ca.vec(Zn[:, 1:] - out["z_end"])
-    g_path = ca.vec(out["path"])
+    mats = collocation_matrices(col, N)
     zs = ca.DM(model.z_scale)
+    ws = ca.DM(model.w_scale)
+    F = model.rhs.map(N * d, "thread", threads) if threads > 1 else model.rhs.map(N * d)
+    W_pts = ca.mtimes(Wv, mats["E"])
+    f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, lam_eps)
+    Z0 = Zn[:, :N]
+    dz = ca.mtimes(Z0, mats["A"]) + ca.mtimes(Zc, mats["B"])
+    g_def = ca.vec(dz / h - f / zs)
+    z_end = ca.mtimes(Z0, mats["A_end"]) + ca.mtimes(Zc, mats["B_end"])
+    g_con = ca.vec(Zn[:, 1:] - z_end)
+    g_path = ca.vec(path)
     if closed:
         g_bnd = Zn[:, N] - Zn[:, 0]
     else:
         g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, lam_eps)
-    J = ca.sum2(out["q"]) / T_nom
+    J = h * ca.dot(ca.DM(mats["w_q"]).T, Sf) / T_nom
     if regularisation > 0:
-        J = J + regularisation * ca.sum2(out["reg"]) / (N * h)
+        J = J + regularisation * ca.sumsqr(Wv) / (nw * N)
     g = ca.vertcat(g_def, g_con, g_path, g_bnd)
     sizes = [g_def.numel(), g_con.numel(), g_path.numel(), g_bnd.numel()]
     off = np.cumsum([0, *sizes])
     blocks = {k: slice(int(off[i]), int(off[i + 1]))
               for i, k in enumerate(("defect", "continuity", "path", "boundary"))}
-    W_phys = Wv * ca.DM(model.w_scale)
+    W_phys = Wv * ws
     unpack = ca.Function("unpack", [v], [Zn * zs, Zc * zs, W_phys], ["v"], ["Zn", "Zc", "W"])
     nlp = {"x": v, "p": p, "f": J, "g": g}
     _NLP_CACHE.clear()  # keep one structure: the MX graphs are large
     _NLP_CACHE[key] = (model, nlp, blocks, unpack, key)
     return nlp, blocks, unpack, key
-
-
-def _interval_function(model: OcpModel, col: Collocation) -> ca.Function:
-    """``"interval"``: collocation defects, end state, time and path constraints of one
-    interval, in scaled variables (SX; called through ``map``)."""
-    nz, nw, d = model.n_z, model.n_w, col.degree
-    zs = ca.DM(model.z_scale)
-    ws = ca.DM(model.w_scale)
-    z0 = ca.SX.sym("z0", nz)
-    Zc = ca.SX.sym("Zc", nz, d)
-    w = ca.SX.sym("w", nw)
-    kap = ca.SX.sym("kappa", d)
-    p = ca.SX.sym("p", 2)
-    h = ca.SX.sym("h")
-    Z = ca.horzcat(z0, Zc)
-    defects, paths = [], []
-    q = 0
-    for j in range(d):
-        dz = sum(col.C[r, j] * Z[:, r] for r in range(d + 1)) / h
-        f, Sf, path = model.rhs(Zc[:, j] * zs, w * ws, kap[j], p)
-        defects.append(dz - f / zs)
-        paths.append(path)
-        q = q + col.B[j] * Sf
-    z_end = sum(col.D[r] * Z[:, r] for r in range(d + 1))
-    reg = ca.sumsqr(w) / nw
-    return ca.Function(
-        "interval", [z0, Zc, w, kap, p, h],
-        [ca.vertcat(*defects), z_end, h * q, ca.vertcat(*paths), h * reg],
-        ["z0", "Zc", "w", "kappa", "p", "h"], ["defect", "z_end", "q", "path", "reg"],
-    )
 
 
 def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
@@ -495,7 +587,8 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
     s_nodes, s_c, h = mesh(track, settings)
     N = s_nodes.size - 1
     d = col.degree
-    nlp, blocks, unpack, key = _symbolic_nlp(model, col, N, closed, settings.regularisation)
+    nlp, blocks, unpack, key = _symbolic_nlp(model, col, N, closed, settings.regularisation,
+                                             int(getattr(settings, "threads", 1)))
     nw = model.n_w
 
     zl = model.z_lb / model.z_scale

@@ -1,7 +1,7 @@
 """Solve an :class:`~lsd_ocp.ocp.problem.OcpProblem` with IPOPT (exact Hessian, MUMPS).
 
-The solver (``nlpsol`` with ``expand=True``: the MX graph with the mapped SX model is expanded
-to one SX graph before the derivatives are generated) is built once per problem structure and
+The solver (``nlpsol`` on the MX graph of the mapped point model; ``expand=True`` expands it to
+one SX graph first, see :mod:`lsd_ocp.ocp.backend`) is built once per problem structure and
 cached within the process, so a re-solve after a parameter change (friction, ``eps_dw``)
 costs only the IPOPT iterations.
 
@@ -92,9 +92,9 @@ def limit_blas_threads() -> bool:
     return False
 
 
-def _options(ipopt: Any) -> dict:
+def _options(ipopt: Any, expand: bool) -> dict:
     opts = {
-        "expand": os.environ.get("OCP_EXPAND", "1") == "1",
+        "expand": bool(expand),
         "print_time": False,
         "ipopt": {
             "hessian_approximation": "exact",
@@ -113,15 +113,16 @@ def _options(ipopt: Any) -> dict:
     return opts
 
 
-def build_solver(problem: Any, ipopt: Any) -> tuple[ca.Function, float]:
+def build_solver(problem: Any, ipopt: Any, *, expand: bool = False) -> tuple[ca.Function, float]:
     """The IPOPT ``nlpsol`` of ``problem`` (cached by structure and options) and its build
-    time [s] (0 from the cache)."""
-    key = (problem.key, ipopt.model_dump_json())
+    time [s] (0 from the cache).  ``expand`` expands the MX graph to SX first
+    (:mod:`lsd_ocp.ocp.backend`)."""
+    key = (problem.key, ipopt.model_dump_json(), bool(expand))
     hit = _SOLVERS.get(key)
     if hit is not None:
         return hit[0], 0.0
     t0 = time.perf_counter()
-    solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt))
+    solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand))
     dt = time.perf_counter() - t0
     _SOLVERS.clear()  # one structure at a time: built solvers hold large SX graphs
     _SOLVERS[key] = (solver, dt)
@@ -134,14 +135,15 @@ def clear_cache() -> None:
 
 
 def solve(problem: Any, ipopt: Any, *, x0: np.ndarray | None = None,
-          lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None) -> SolveOutcome:
+          lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None,
+          expand: bool = False) -> SolveOutcome:
     """Run IPOPT on ``problem`` from ``x0`` (default ``problem.x0``) with ``problem.p0``.
 
     The status is reported as IPOPT gives it; nothing is raised on failure (the caller decides:
     the transient job writes the file marked unconverged, then raises ``SolverError``).
     """
     limit_blas_threads()
-    solver, build_time = build_solver(problem, ipopt)
+    solver, build_time = build_solver(problem, ipopt, expand=expand)
     args = {
         "x0": problem.x0 if x0 is None else x0,
         "p": problem.p0,
