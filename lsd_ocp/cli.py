@@ -352,6 +352,23 @@ def fit_passive(results_file: Path, output: Path | None, verify: bool) -> None:
     click.echo(result.table)
     for path in result.files:
         click.echo(f"wrote {path}")
+    failed = verify_failures(result.verify)
+    if failed:
+        raise SolverError(f"--verify: the {', '.join(failed)} run(s) did not converge; the fit "
+                          "and its files are written, the comparison is incomplete")
+
+
+def verify_failures(v: dict | None) -> list[str]:
+    """Names of the ``--verify`` runs that did not converge (or gave no value)."""
+    import math
+
+    if not v:
+        return []
+    runs = v.get("runs", {})
+    bad = [n for n, r in runs.items() if not r.get("converged", True)]
+    bad += [n for n in ("passive", "open", "locked")
+            if n not in runs and n in v and not math.isfinite(float(v[n]))]
+    return bad
 
 
 @main.command()

@@ -105,3 +105,16 @@ def test_bad_track_files(tmp_path):
         result = _run(["lap", track], tmp_path)
         assert result.exit_code == 2, result.output
         assert "Traceback" not in result.output and name in result.output
+
+
+def test_fit_verify_failures_are_reported():
+    """`fit-passive --verify` exits 1 when a verify run failed: the helper names the runs."""
+    from lsd_ocp.cli import verify_failures
+
+    assert verify_failures(None) == []
+    ok = {"runs": {"locked": {"converged": True}, "passive": {"converged": True}}}
+    assert verify_failures(ok) == []
+    bad = {"runs": {"locked": {"converged": True}, "passive": {"converged": False}}}
+    assert verify_failures(bad) == ["passive"]
+    gg = {"passive": float("nan"), "open": 1.0, "locked": 2.0}
+    assert verify_failures(gg) == ["passive"]

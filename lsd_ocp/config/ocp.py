@@ -26,6 +26,12 @@ class IpoptSettings(StrictModel):
     max_iter: int = Field(3000, ge=1, description="iteration limit")
     tol: PositiveFloat = Field(1e-6, description="IPOPT convergence tolerance (scaled NLP error)")
     acceptable_tol: PositiveFloat = Field(1e-4, description="IPOPT 'acceptable' tolerance")
+    acceptable_obj_change_tol: PositiveFloat = Field(
+        1e-6,
+        description="IPOPT stops at an 'acceptable' point only once the relative objective "
+        "change per iteration is below this (IPOPT's default 1e20 let a warm-started 0.5 m "
+        "bend stop 2 % above its optimum)",
+    )
     mu_strategy: Literal["adaptive", "monotone"] = Field(
         "monotone",
         description="barrier update (monotone took half the iterations of adaptive on the bend "

@@ -104,6 +104,7 @@ def _options(ipopt: Any, expand: bool) -> dict:
             "tol": float(ipopt.tol),
             "acceptable_tol": float(ipopt.acceptable_tol),
             "acceptable_iter": 10,
+            "acceptable_obj_change_tol": float(ipopt.acceptable_obj_change_tol),
             "print_level": int(ipopt.print_level),
             "sb": "yes",
             "print_timing_statistics": "yes" if ipopt.print_timing_statistics else "no",
