@@ -433,3 +433,20 @@ def test_job_failure_writes_unconverged_file(tmp_path):
     assert rf.group_attrs[GROUP]["converged"] is False or not rf.group_attrs[GROUP]["converged"]
     assert "Maximum" in rf.group_attrs[GROUP]["ipopt_status"]
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_min_curvature_line_stays_inside_and_flattens_the_bend():
+    """The minimum-curvature guess line respects the edges (with its margin) and lowers the
+    bend's peak curvature below the centreline's 1/30 m^-1 by using the width (the line's
+    radius grows: a larger radius is the point of a racing line)."""
+    from lsd_ocp.ocp.guess import LINE_MARGIN, min_curvature_line
+
+    cfg, _ = load_lap_config(ROOT / "tracks" / "bend_90.yaml")
+    track = cfg.source.build(cfg.name)
+    n, psi, kap, s_line = min_curvature_line(track)
+    assert np.all(n <= track.width_right_at(track.s) - LINE_MARGIN + 1e-9)
+    assert np.all(n >= -track.width_left_at(track.s) + LINE_MARGIN - 1e-9)
+    assert np.abs(kap).max() < 0.8 / 30.0
+    # it uses the width: outside (-) on entry, inside (+) at the apex of the right-hand bend
+    assert n.min() < -3.0 and n.max() > 1.5
+    assert np.all(np.diff(s_line) > 0) and np.all(np.abs(psi) < 0.5)

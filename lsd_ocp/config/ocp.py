@@ -85,10 +85,11 @@ class TransientSettings(StrictModel):
         None, description="'given' start: U(0) [m/s]; default: the initial guess's start speed"
     )
     initial_offset: float = Field(0.0, description="'given' start: n(0) [m], + right")
-    guess: Literal["qss", "simple"] = Field(
+    guess: Literal["qss", "qss_line", "simple"] = Field(
         "qss",
-        description="initial guess: the QSS lap over the car's GG-V map, or a point-mass speed "
-        "profile on the centreline",
+        description="initial guess: the QSS lap over the car's GG-V map on the centreline "
+        "('qss') or on a minimum-curvature line ('qss_line'), or a point-mass speed profile on "
+        "the centreline ('simple')",
     )
     warm_start: Literal["locked", "none"] = Field(
         "locked",

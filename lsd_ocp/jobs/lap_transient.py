@@ -140,9 +140,9 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     s_nodes, s_c, _ = mesh(track, settings)
     source = settings.guess
     prof = None
-    if source == "qss":
+    if source in ("qss", "qss_line"):
         try:
-            prof = qss_profile(track, car, friction)
+            prof = qss_profile(track, car, friction, on_line=source == "qss_line")
         except Exception as exc:  # the QSS map is only a guess: fall back, and say so
             say(f"QSS guess failed ({exc}); using the point-mass profile")
             source = "simple"

@@ -29,6 +29,7 @@ __all__ = [
     "SIMPLE_V_MAX",
     "Profile",
     "guess_from_profile",
+    "min_curvature_line",
     "qss_profile",
     "simple_profile",
 ]
@@ -46,13 +47,81 @@ _GGV_CACHE: dict[tuple, Any] = {}
 
 @dataclass(frozen=True)
 class Profile:
-    """A speed profile along the centreline: ``s`` [m], ``U`` [m/s], ``ax`` [m/s^2], time [s]."""
+    """A speed profile along the centreline: ``s`` [m], ``U`` [m/s], ``ax`` [m/s^2], time [s];
+    optionally on a racing line: offset ``n`` [m, + right], heading ``psi`` [rad] and the
+    line's curvature ``kappa`` [1/m] at the same samples (None: the centreline)."""
 
     s: np.ndarray
     U: np.ndarray
     ax: np.ndarray
     time: float
     source: str
+    n: np.ndarray | None = None
+    psi: np.ndarray | None = None
+    kappa: np.ndarray | None = None
+
+
+#: Distance [m] the minimum-curvature guess keeps from the track edges (about half a car width
+#: plus a little room, so that the guess's axle extremities are inside Eq 7.15-7.16).
+LINE_MARGIN = 1.2
+#: Largest sample count for which :func:`min_curvature_line` uses the dense BVLS solver (the
+#: sparse 'trf' method stops early on this problem), -.
+LINE_DENSE_MAX = 4000
+
+
+def min_curvature_line(track: Any, margin: float = LINE_MARGIN) -> tuple[np.ndarray, ...]:
+    """A minimum-curvature racing line on ``track``'s samples.
+
+    Minimises ``sum (kappa + n'' + kappa^2 n)^2`` (the line's curvature, linearised in the
+    offset ``n``; ``n`` + right, ``kappa`` + right-hand turn) subject to
+    ``-w_left + margin <= n <= w_right - margin``: a bounded linear least-squares problem
+    (``scipy.optimize.lsq_linear``, BVLS up to :data:`LINE_DENSE_MAX` samples), periodic on a
+    closed track.
+
+    Returns
+    -------
+    n, psi, kappa_line, s_line : numpy.ndarray
+        Offset [m], heading relative to the centreline [rad], the line's curvature [1/m] and
+        its arc length [m] at the samples.
+    """
+    import scipy.sparse as sp
+    from scipy.optimize import lsq_linear
+
+    s = np.asarray(track.s, dtype=float)
+    kap = np.asarray(track.kappa, dtype=float)
+    closed = bool(track.closed)
+    if closed:
+        s, kap = s[:-1], kap[:-1]
+    m = s.size
+    h = float(np.mean(np.diff(s))) if m > 1 else 1.0
+    main = np.full(m, -2.0)
+    off = np.ones(m - 1)
+    D2 = sp.diags([off, main, off], [-1, 0, 1], shape=(m, m), format="lil")
+    if closed:
+        D2[0, m - 1] = 1.0
+        D2[m - 1, 0] = 1.0
+    else:  # free ends: no curvature from the offset at the first and last sample
+        D2[0, :] = 0.0
+        D2[m - 1, :] = 0.0
+    A = (D2.tocsr() / h**2 + sp.diags(kap**2)).tocsr()
+    lo = -np.asarray(track.width_left_at(s), dtype=float) + margin
+    hi = np.asarray(track.width_right_at(s), dtype=float) - margin
+    lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
+    if m <= LINE_DENSE_MAX:  # bounded-variable least squares: exact active set
+        sol = lsq_linear(A.toarray(), -kap, bounds=(lo, hi), method="bvls", max_iter=5000)
+    else:
+        sol = lsq_linear(A, -kap, bounds=(lo, hi), method="trf", lsmr_tol=1e-10,
+                         max_iter=5000, tol=1e-12)
+    n = np.clip(sol.x, lo, hi)
+    kap_line = A @ n + kap
+    dn = np.gradient(n, s) if not closed else (np.roll(n, -1) - np.roll(n, 1)) / (2 * h)
+    psi = np.arctan2(dn, 1.0 - n * kap)
+    ds_line = np.hypot(1.0 - n * kap, dn)
+    if closed:
+        n, psi, kap_line, ds_line = (np.r_[a, a[0]] for a in (n, psi, kap_line, ds_line))
+        s = np.r_[s, float(track.length)]
+    s_line = np.r_[0.0, np.cumsum(0.5 * (ds_line[1:] + ds_line[:-1]) * np.diff(s))]
+    return n, psi, kap_line, s_line
 
 
 def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
@@ -87,8 +156,10 @@ def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
 
 
 def qss_profile(track: Any, car: Any, friction: float = 1.0,
-                start_speed: float | None = None) -> Profile:
-    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction)."""
+                start_speed: float | None = None, on_line: bool = False) -> Profile:
+    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction),
+    on the centreline or (``on_line``) on the minimum-curvature line (:func:`min_curvature_line`).
+    """
     from lsd_ocp.jobs.common import build_models
     from lsd_ocp.jobs.lap import default_map_speeds
     from lsd_ocp.qss.gg import GGSolver
@@ -103,13 +174,18 @@ def qss_profile(track: Any, car: Any, friction: float = 1.0,
         ggv = res.ggv_map()
         _GGV_CACHE[key] = ggv
     s, kappa = track.s, track.kappa
+    line = min_curvature_line(track) if on_line else None
+    s_q, k_q = (line[3], line[2]) if line is not None else (s, kappa)
     if track.closed:
-        s, kappa = s[:-1], kappa[:-1]
-    lap = qss_lap(ggv, s, kappa, closed=track.closed, v_start=start_speed)
+        s_q, k_q, s = s_q[:-1], k_q[:-1], s[:-1]
+    lap = qss_lap(ggv, s_q, k_q, closed=track.closed, v_start=start_speed)
     U, ax = np.asarray(lap.U), np.asarray(lap.ax)
     if track.closed:  # repeat the first sample at s = length
         U, ax, s = np.r_[U, U[0]], np.r_[ax, ax[0]], np.r_[s, track.length]
-    return Profile(s=np.asarray(s), U=U, ax=ax, time=float(lap.lap_time), source="qss")
+    if line is None:
+        return Profile(s=np.asarray(s), U=U, ax=ax, time=float(lap.lap_time), source="qss")
+    return Profile(s=np.asarray(s), U=U, ax=ax, time=float(lap.lap_time), source="qss_line",
+                   n=line[0], psi=line[1], kappa=line[2])
 
 
 def guess_from_profile(model: Any, profile: Profile, track: Any, s_nodes: np.ndarray,
@@ -147,7 +223,9 @@ def _states_at(model: Any, car: Any, prof: Profile, track: Any, s: np.ndarray) -
         sw = np.mod(sw, track.length)
     U = np.interp(sw, prof.s, prof.U)
     ax = np.interp(sw, prof.s, prof.ax)
-    kap = track.kappa_at(sw)
+    kap = track.kappa_at(sw) if prof.kappa is None else np.interp(sw, prof.s, prof.kappa)
+    n_g = 0.0 * U if prof.n is None else np.interp(sw, prof.s, prof.n)
+    psi_g = 0.0 * U if prof.psi is None else np.interp(sw, prof.s, prof.psi)
     r = U * kap
     ay = U * r
     # free-rolling wheel speeds of the corner velocities U -/+ r t/2 (Eq 4.38-4.41)
@@ -163,7 +241,7 @@ def _states_at(model: Any, car: Any, prof: Profile, track: Any, s: np.ndarray) -
     values = {
         "U": U, "V": 0.0 * U, "r": r, "omega1": om[0], "omega2": om[1], "omega3": om[2],
         "omega4": om[3], "omega34": 0.5 * (om[2] + om[3]), "omega12": 0.5 * (om[0] + om[1]),
-        "Fz1": Fz[0], "Fz2": Fz[1], "Fz3": Fz[2], "Fz4": Fz[3], "n": 0.0 * U, "psi": 0.0 * U,
+        "Fz1": Fz[0], "Fz2": Fz[1], "Fz3": Fz[2], "Fz4": Fz[3], "n": n_g, "psi": psi_g,
         "delta": delta, "gamma_t": gamma, "T_mag": np.full_like(U, GUESS_T_MAG),
     }
     out = np.zeros((model.n_z, s.size))
