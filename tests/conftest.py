@@ -17,3 +17,18 @@ SHARED = ROOT.parent / "shared"
 @pytest.fixture
 def rwd_config_path() -> Path:
     return CONFIGS / "rwd_touring_car.yaml"
+
+
+class QuietProgress:
+    """A progress bar that shows nothing (sweep tests)."""
+
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def quiet(total: int, name: str) -> QuietProgress:
+    """``progress_factory`` for ``run_sweep`` that shows nothing."""
+    return QuietProgress()

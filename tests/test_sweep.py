@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import quiet
 
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError
 from lsd_ocp.jobs.sweep import run_sweep
@@ -54,18 +55,6 @@ class _KillAfter:
 
     def close(self) -> None:
         pass
-
-
-class _Quiet:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def quiet(total: int, name: str) -> _Quiet:
-    return _Quiet()
 
 
 def _write(tmp: Path, text: str, name: str = "sweep.yaml") -> Path:

@@ -16,7 +16,7 @@ import re
 import pytest
 import yaml
 from click.testing import CliRunner
-from conftest import CONFIGS, ROOT
+from conftest import CONFIGS, ROOT, quiet
 
 from lsd_ocp.cli import main
 from lsd_ocp.jobs.lap import load_lap_config
@@ -39,18 +39,6 @@ metric:
 """
 
 
-class _Quiet:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _quiet(total: int, name: str) -> _Quiet:
-    return _Quiet()
-
-
 def _run_cli(args, cwd):
     with contextlib.chdir(cwd):
         return CliRunner().invoke(main, [str(a) for a in args])
@@ -61,7 +49,7 @@ def swept(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("transient_sweep")
     path = tmp / "sweep.yaml"
     path.write_text(SWEEP)
-    job = run_sweep(path, workers=1, output=tmp / "bend.h5", progress_factory=_quiet)
+    job = run_sweep(path, workers=1, output=tmp / "bend.h5", progress_factory=quiet)
     by_friction = {r.values["track.friction"]: r for r in job.records}
     return path, job, by_friction
 
