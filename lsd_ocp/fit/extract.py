@@ -228,7 +228,7 @@ def _torque_split(car: dict[str, Any], path: Path) -> tuple[float, float]:
 
 
 def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
-    from lsd_ocp.models.transient import torque_split
+    from lsd_ocp.models.transient import driven_axle_torque
 
     lap = rf.groups.get("lap", {})
     attrs = rf.group_attrs.get("lap", {})
@@ -245,9 +245,7 @@ def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
     k_drive, k_brake = _torque_split(car, path)
     gamma = np.asarray(lap["gamma_t"].data, float).ravel()
     # the driven axle's share, exactly as the passive OCP mode feeds the diff (ocp/problem.py)
-    k_p = np.asarray(torque_split(gamma, k_drive, k_brake), float).ravel()
-    share = k_p if _layout(car) == "rwd" else 1.0 - k_p
-    T_in = share * gamma
+    T_in = np.asarray(driven_axle_torque(gamma, k_drive, k_brake, _layout(car)), float).ravel()
     T_lock = np.abs(np.asarray(lap["T_bias"].data, float)).ravel()
     dw = np.asarray(lap["dw"].data, float).ravel()
     speed = np.asarray(lap["speed"].data, float).ravel()

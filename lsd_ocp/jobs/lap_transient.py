@@ -136,7 +136,6 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     t0 = time.perf_counter()
     pre_iter, pre_time, pre_build = 0, 0.0, 0.0
     model = _models(car, mode, settings)
-    final_eps = settings.eps_dw
     s_nodes, s_c, _ = mesh(track, settings)
     source = settings.guess
     prof = None
@@ -177,7 +176,7 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
                 Zc, np.repeat(W, d, axis=1), track.kappa_at(lprob.s_colloc.ravel())[None, :],
                 lprob.p0[:2])[1], dtype=float).ravel()
             guess = {**guess_from_solution(model, lprob.model, Zn, Zc, W, lres["T_bias"], Tc,
-                                           final_eps, settings.clutch_law == "stick_slip"),
+                                           settings.eps_dw, settings.clutch_law == "stick_slip"),
                      "time": lres.lap_time}
             source = "locked solution"
         t0 = time.perf_counter()
@@ -188,10 +187,10 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     expand = backend == "expand"
     _, solver_build = build_solver(problem, settings.ipopt, expand=expand)
     build_time = time.perf_counter() - t0 + pre_build
-    steps: list[tuple[float, float]] = [(f, final_eps) for f in settings.homotopy_friction]
+    steps: list[tuple[float, float]] = [(f, settings.eps_dw) for f in settings.homotopy_friction]
     if mode == "optimal":
         steps += [(friction, e) for e in settings.homotopy_eps_dw]
-    steps.append((friction, final_eps))
+    steps.append((friction, settings.eps_dw))
     x0, lam_x, lam_g = None, None, None
     total_iter, total_time, outcome = pre_iter, pre_time, None
     for k, (fr, eps) in enumerate(steps):

@@ -52,6 +52,7 @@ __all__ = [
     "TransientModel",
     "build_transient_vehicle",
     "curvilinear_kinematics",
+    "driven_axle_torque",
     "torque_split",
     "track_edges",
     "wheel_torques",
@@ -68,6 +69,18 @@ def torque_split(gamma_t, k_drive: float, k_brake: float, eps: float = EPS_GAMMA
     ``k_p = 1`` on drive for the RWD car and ``1 - B_f`` on braking); ``gamma_t`` [Nm].
     """
     return k_brake + (k_drive - k_brake) * smooth_step(gamma_t, eps)
+
+
+def driven_axle_torque(gamma_t, k_drive: float, k_brake: float, layout: str,
+                       eps: float = EPS_GAMMA):
+    """The driven axle's share of ``gamma_t`` [Nm]: the differential's input torque ``T_in``.
+
+    ``k_p gamma_t`` for a rear-driven car, ``(1 - k_p) gamma_t`` for a front-driven one
+    (:func:`torque_split`): positive on drive (drive ramp), minus the driven axle's brake torque
+    on braking (coast ramp), the sign convention of the differential models' ``T_in``.
+    """
+    k_p = torque_split(gamma_t, k_drive, k_brake, eps)
+    return (k_p if layout == "rwd" else 1.0 - k_p) * gamma_t
 
 
 def wheel_torques(gamma_t, T_bias, k_p, layout: str = "rwd") -> list:

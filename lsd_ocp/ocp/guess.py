@@ -272,15 +272,15 @@ def passive_capacity(model: Any, gamma_t: np.ndarray) -> np.ndarray:
     (locked, ``dw = 0``; the driven axle's share of ``gamma_t`` is the input torque, as in
     :func:`lsd_ocp.ocp.problem.build_ocp_model`)."""
     from lsd_ocp.models.differential import build_differential
-    from lsd_ocp.models.transient import torque_split
+    from lsd_ocp.models.transient import driven_axle_torque
 
     tm = model.transient
     static = build_differential(tm.car.differential, dynamic=False)
     g = np.asarray(gamma_t, dtype=float).ravel()
-    k_p = np.array([float(torque_split(v, tm.k_drive, tm.k_brake, tm.eps_gamma)) for v in g])
-    T_in = k_p * g if tm.layout == "rwd" else (1.0 - k_p) * g
-    f = static.function.map(g.size)
-    out = f(T_in[None, :], np.zeros((1, g.size)), np.zeros((0, g.size)), np.zeros((0, g.size)))
+    T_in = np.asarray(driven_axle_torque(g, tm.k_drive, tm.k_brake, tm.layout, tm.eps_gamma),
+                      dtype=float).ravel()
+    out = static.function.map(g.size)(T_in[None, :], np.zeros((1, g.size)),
+                                      np.zeros((0, g.size)), np.zeros((0, g.size)))
     return np.array(out[1], dtype=float).ravel()
 
 
@@ -301,12 +301,18 @@ def guess_from_solution(model: Any, src_model: Any, Zn: np.ndarray, Zc: np.ndarr
     ``eps_dw atanh(0.999)``).
     """
 
-    def convert(Z: np.ndarray, T_bias: np.ndarray) -> np.ndarray:
+    caps: tuple = (None, None)
+    if model.mode == "passive":  # one evaluation of the clutch for nodes and points
+        g_idx = src_model.z_names.index("gamma_t")
+        cap = passive_capacity(model, np.concatenate([Zn[g_idx], Zc[g_idx]]))
+        caps = (cap[:Zn.shape[1]], cap[Zn.shape[1]:])
+
+    def convert(Z: np.ndarray, T_bias: np.ndarray, T_cap: np.ndarray | None) -> np.ndarray:
         src = {name: Z[i] for i, name in enumerate(src_model.z_names)}
-        if model.mode == "passive":
+        if T_cap is not None:
             # the clutch decides: the split that gives the locked bias where the capacity
             # allows it, a slipping axle (|dw| of a few eps_dw) where it does not
-            T_mag = passive_capacity(model, src["gamma_t"]) + 1e-6
+            T_mag = T_cap + 1e-6
             for i, name in enumerate(model.diff.x_names):
                 src[name] = T_mag if model.diff.x_units[i] == "Nm" else np.full_like(
                     T_mag, float(model.diff.x0[i]))
@@ -332,7 +338,7 @@ def guess_from_solution(model: Any, src_model: Any, Zn: np.ndarray, Zc: np.ndarr
             out[i] = src[name]
         return out
 
-    Zn_o, Zc_o = convert(Zn, T_bias_n), convert(Zc, T_bias_c)
+    Zn_o, Zc_o = convert(Zn, T_bias_n, caps[0]), convert(Zc, T_bias_c, caps[1])
     Wo = np.zeros((model.n_w, W.shape[1]))
     for i, name in enumerate(model.w_names):
         if name in src_model.w_names:

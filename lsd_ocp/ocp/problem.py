@@ -52,7 +52,7 @@ import numpy as np
 
 from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.smooth import smooth_max, smooth_min
-from lsd_ocp.models.transient import TransientModel, torque_split
+from lsd_ocp.models.transient import TransientModel, driven_axle_torque
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
 from lsd_ocp.ocp.collocation import Collocation, collocation
 
@@ -259,8 +259,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         T_cap = z[n_phys + 2]
         T_bias = ca.SX(0.0) if stick else -T_cap * ca.tanh(dw / eps_dw)
     elif mode == "passive":
-        k_p = torque_split(gamma_t, tm.k_drive, tm.k_brake, tm.eps_gamma)
-        T_in = k_p * gamma_t if rwd else (1.0 - k_p) * gamma_t
+        T_in = driven_axle_torque(gamma_t, tm.k_drive, tm.k_brake, tm.layout, tm.eps_gamma)
         xd = z[n_phys + 2:n_phys + 2 + n_d]
         dres = diff.function(T_in=T_in, dw=dw, x=xd, u=ca.SX(0, 1))
         T_cap = dres["T_cap"]
@@ -479,21 +478,29 @@ def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
     of its points, and ``w_q`` (N d,) holds the quadrature weights.
     """
     d = col.degree
-    A = np.zeros((N, N * d))
-    B = np.zeros((N * d, N * d))
-    A_end = np.zeros((N, N))
-    B_end = np.zeros((N * d, N))
-    E = np.zeros((N, N * d))
-    for k in range(N):
-        c0 = k * d
-        A[k, c0:c0 + d] = col.C[0, :]
-        B[c0:c0 + d, c0:c0 + d] = col.C[1:, :]
-        A_end[k, k] = col.D[0]
-        B_end[c0:c0 + d, k] = col.D[1:]
-        E[k, c0:c0 + d] = 1.0
-    return {"A": ca.DM(ca.sparsify(ca.DM(A))), "B": ca.DM(ca.sparsify(ca.DM(B))),
-            "A_end": ca.DM(ca.sparsify(ca.DM(A_end))), "B_end": ca.DM(ca.sparsify(ca.DM(B_end))),
-            "E": ca.DM(ca.sparsify(ca.DM(E))), "w_q": np.tile(np.asarray(col.B, dtype=float), N)}
+    k = np.arange(N)
+    j = np.arange(d)
+    cols = (k[:, None] * d + j[None, :]).ravel()  # (k, j) -> column k d + j, interval-major
+
+    def sparse(rows: np.ndarray, cs: np.ndarray, vals: np.ndarray, shape: tuple) -> ca.DM:
+        vals = np.asarray(vals, float)
+        nz = vals != 0.0  # no structural zeros (Radau's D is [0, ..., 0, 1])
+        return ca.DM.triplet(np.asarray(rows, int)[nz].tolist(), np.asarray(cs, int)[nz].tolist(),
+                             vals[nz].tolist(), *shape)
+
+    rows_k = np.repeat(k, d)
+    # B: block k holds C[1:, :] (row k d + r - 1, column k d + j)
+    rb = (k[:, None, None] * d + j[None, :, None]).repeat(d, axis=2).ravel()
+    cb = (k[:, None, None] * d + j[None, None, :]).repeat(d, axis=1).ravel()
+    vb = np.tile(np.asarray(col.C[1:, :], dtype=float).ravel(), N)
+    return {
+        "A": sparse(rows_k, cols, np.tile(col.C[0, :], N), (N, N * d)),
+        "B": sparse(rb, cb, vb, (N * d, N * d)),
+        "A_end": sparse(k, k, np.full(N, col.D[0]), (N, N)),
+        "B_end": sparse(cols, rows_k, np.tile(col.D[1:], N), (N * d, N)),
+        "E": sparse(rows_k, cols, np.ones(N * d), (N, N * d)),
+        "w_q": np.tile(np.asarray(col.B, dtype=float), N),
+    }
 
 
 def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
