@@ -92,7 +92,7 @@ def limit_blas_threads() -> bool:
     return False
 
 
-def _options(ipopt: Any, expand: bool) -> dict:
+def _options(ipopt: Any, expand: bool, warm: bool = False) -> dict:
     opts = {
         "expand": bool(expand),
         "print_time": False,
@@ -111,21 +111,30 @@ def _options(ipopt: Any, expand: bool) -> dict:
             "bound_relax_factor": 1e-8,
         },
     }
+    if warm:
+        from lsd_ocp.ocp.warm import WARM_START_OPTIONS
+
+        opts["ipopt"].update(WARM_START_OPTIONS)
+        opts["ipopt"]["mu_init"] = float(ipopt.warm_start_mu_init)
     return opts
 
 
-def build_solver(problem: Any, ipopt: Any, *, expand: bool = False) -> tuple[ca.Function, float]:
+def build_solver(problem: Any, ipopt: Any, *, expand: bool = False,
+                 warm: bool = False) -> tuple[ca.Function, float]:
     """The IPOPT ``nlpsol`` of ``problem`` (cached by structure and options) and its build
     time [s] (0 from the cache).  ``expand`` expands the MX graph to SX first
-    (:mod:`lsd_ocp.ocp.backend`)."""
-    key = (problem.key, ipopt.model_dump_json(), bool(expand))
+    (:mod:`lsd_ocp.ocp.backend`); ``warm`` adds the primal-dual warm-start options
+    (:data:`lsd_ocp.ocp.warm.WARM_START_OPTIONS`)."""
+    key = (problem.key, ipopt.model_dump_json(), bool(expand), bool(warm))
     hit = _SOLVERS.get(key)
     if hit is not None:
         return hit[0], 0.0
     t0 = time.perf_counter()
-    solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand))
+    solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand, warm))
     dt = time.perf_counter() - t0
-    _SOLVERS.clear()  # one structure at a time: built solvers hold large SX graphs
+    # one structure at a time (built solvers hold large graphs), cold and warm options
+    for k in [k for k in _SOLVERS if k[0] != problem.key]:
+        del _SOLVERS[k]
     _SOLVERS[key] = (solver, dt)
     return solver, dt
 
@@ -137,14 +146,19 @@ def clear_cache() -> None:
 
 def solve(problem: Any, ipopt: Any, *, x0: np.ndarray | None = None,
           lam_x0: np.ndarray | None = None, lam_g0: np.ndarray | None = None,
-          expand: bool = False) -> SolveOutcome:
+          expand: bool = False, warm: bool = False) -> SolveOutcome:
     """Run IPOPT on ``problem`` from ``x0`` (default ``problem.x0``) with ``problem.p0``.
+
+    ``warm``: a primal-dual warm start from ``x0``, ``lam_x0`` and ``lam_g0`` (all needed) at
+    the small barrier parameter ``ipopt.warm_start_mu_init`` (:mod:`lsd_ocp.ocp.warm`).
 
     The status is reported as IPOPT gives it; nothing is raised on failure (the caller decides:
     the transient job writes the file marked unconverged, then raises ``SolverError``).
     """
+    if warm and (x0 is None or lam_x0 is None or lam_g0 is None):
+        raise ValueError("a warm start needs x0, lam_x0 and lam_g0")
     limit_blas_threads()
-    solver, build_time = build_solver(problem, ipopt, expand=expand)
+    solver, build_time = build_solver(problem, ipopt, expand=expand, warm=warm)
     args = {
         "x0": problem.x0 if x0 is None else x0,
         "p": problem.p0,
