@@ -23,12 +23,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from _util import ROOT, peak_rss_mib
 
 CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0)}
-#: Default mesh sequences (coarser steps solved first) per case.
-SEQUENCES: dict[str, list[float]] = {"bend": [], "brands": []}
 
 
 def run_case(name: str, mode: str, step: float | None, derivatives: str,
-             sequence: list[float]) -> None:
+             sequence: list[float] | str) -> None:
     """Solve one case in this process and print its figures."""
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.jobs.lap import load_lap_config
@@ -47,7 +45,7 @@ def run_case(name: str, mode: str, step: float | None, derivatives: str,
     a = res.attrs
     print(f"{name}: {track.length:.0f} m, {mode} LSD, {prob.colloc.scheme}-{prob.colloc.degree} "
           f"at {prob.h:.2f} m ({prob.N} intervals), derivatives {a['derivatives']}, "
-          f"mesh sequence {sequence or 'none'}")
+          f"mesh sequence {st.coarse_steps(bool(track.closed)) or 'none'} ({sequence!r})")
     print(f"  NLP: {prob.n_variables} variables, {prob.n_constraints} constraints")
     print(f"  status {res.ipopt_status}, {res.iterations} IPOPT iterations, "
           f"time {res.lap_time:.3f} s (guess: {a['guess']})")
@@ -68,18 +66,19 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=None, help="mesh step [m] (default per case)")
     ap.add_argument("--derivatives", default="auto", choices=["auto", "jit", "virtual", "expand"])
     ap.add_argument("--sequence", type=float, nargs="*", default=None,
-                    help="coarser mesh steps solved first [m] (default per case)")
+                    help="coarser mesh steps solved first [m] (default: the settings' 'auto'; "
+                    "no value: solve on the step directly)")
     ap.add_argument("--inproc", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case != "all" and args.inproc:
-        seq = SEQUENCES[args.case] if args.sequence is None else args.sequence
+        seq = "auto" if args.sequence is None else args.sequence
         run_case(args.case, args.mode, args.step, args.derivatives, seq)
         return
     for case in CASES if args.case == "all" else [args.case]:
         cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc",
                "--derivatives", args.derivatives]
         if args.sequence is not None:
-            cmd += ["--sequence", *map(str, args.sequence)]
+            cmd += ["--sequence", *map(str, args.sequence)]  # an empty list stays empty
         if args.step:
             cmd += ["--step", str(args.step)]
         subprocess.run(cmd, check=False)

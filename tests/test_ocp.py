@@ -356,7 +356,7 @@ def test_mesh_sequence_reaches_the_direct_solution(tmp_path):
     from lsd_ocp.ocp.guess import guess_from_mesh
 
     car, track = _load(_track_file(tmp_path, SHORT))
-    st = TransientSettings(step=2.0, guess="simple")
+    st = TransientSettings(step=2.0, guess="simple", mesh_sequence=[])
     res, prob, out, _ = _solve(car, track, st, "open", 1.0, lambda _m: None)
     seq = st.model_copy(update={"mesh_sequence": [4.0]})
     msgs: list[str] = []

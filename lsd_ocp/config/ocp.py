@@ -16,6 +16,11 @@ from pydantic import Field, field_validator
 
 from lsd_ocp.config._base import PositiveFloat, StrictModel
 
+#: Mesh steps [m] of ``mesh_sequence: auto`` for open tracks (False) and closed circuits (True):
+#: the coarsest is solved cold from the guess, each finer one warm-started from the previous
+#: (docs/ocp.md: 90-degree bend at 0.5 m and Brands Hatch at 3 m).
+AUTO_MESH_LEVELS = {False: (4.0, 2.0), True: (12.0, 6.0)}
+
 #: Differential modes of the transient problem.
 DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
 
@@ -31,6 +36,12 @@ class IpoptSettings(StrictModel):
         description="IPOPT stops at an 'acceptable' point only once the relative objective "
         "change per iteration is below this (IPOPT's default 1e20 let a warm-started 0.5 m "
         "bend stop 2 % above its optimum)",
+    )
+    warm_start_mu_init: PositiveFloat = Field(
+        1e-8,
+        description="initial barrier parameter of a primal-dual warm start (the finer mesh of "
+        "a mesh sequence, the optimal or passive LSD after the locked axle, homotopy steps; "
+        "ocp/warm.py)",
     )
     mu_strategy: Literal["adaptive", "monotone"] = Field(
         "monotone",
@@ -129,11 +140,12 @@ class TransientSettings(StrictModel):
     nominal_time: PositiveFloat | None = Field(
         None, description="time that normalises the objective [s]; default: the guess's time"
     )
-    mesh_sequence: list[PositiveFloat] = Field(
-        default_factory=list,
-        description="coarser mesh steps [m] solved first, each solution interpolated onto the "
-        "next mesh as its initial guess (e.g. [2.0] before a 0.5 m manoeuvre); empty: solve "
-        "on 'step' directly",
+    mesh_sequence: list[PositiveFloat] | Literal["auto"] = Field(
+        "auto",
+        description="coarser mesh steps [m] solved first, each solution and its multipliers "
+        "interpolated onto the next mesh as a primal-dual warm start (ocp/warm.py); 'auto': "
+        "the levels of AUTO_MESH_LEVELS (open tracks 4 and 2 m, closed circuits 12 and 6 m) "
+        "that are at least twice the step; [] solves on 'step' directly",
     )
     derivatives: Literal["auto", "jit", "virtual", "expand"] = Field(
         "auto",
@@ -153,7 +165,9 @@ class TransientSettings(StrictModel):
 
     @field_validator("mesh_sequence")
     @classmethod
-    def _coarse_first(cls, v: list[float]) -> list[float]:
+    def _coarse_first(cls, v: list[float] | str) -> list[float] | str:
+        if isinstance(v, str):
+            return v
         if len(v) > 5:
             raise ValueError(f"at most 5 mesh steps, got {len(v)}")
         if any(b >= a for a, b in itertools.pairwise(v)):
@@ -166,6 +180,13 @@ class TransientSettings(StrictModel):
         if len(v) > 10:
             raise ValueError(f"at most 10 homotopy steps, got {len(v)}")
         return v
+
+    def coarse_steps(self, closed: bool) -> list[float]:
+        """The mesh steps [m] solved before ``mesh_step(closed)``, coarsest first."""
+        step = self.mesh_step(closed)
+        if self.mesh_sequence == "auto":
+            return [h for h in AUTO_MESH_LEVELS[bool(closed)] if h >= 2.0 * step]
+        return [h for h in self.mesh_sequence if h > step]
 
     def mesh_step(self, closed: bool) -> float:
         """The mesh step [m]: ``step`` or the default for an open / closed track."""

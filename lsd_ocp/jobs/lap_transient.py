@@ -127,6 +127,7 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     from lsd_ocp.ocp.problem import build_problem, mesh
     from lsd_ocp.ocp.result import make_result
     from lsd_ocp.ocp.solve import build_solver, solve
+    from lsd_ocp.ocp.warm import transfer_multipliers
 
     if mode == "locked":
         hit = _SOLUTION_CACHE.get(_solution_key(car, track, settings, mode, friction))
@@ -148,7 +149,8 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     if prof is None:
         prof = simple_profile(track, car, friction)
     guess = guess_from_profile(model, prof, track, s_nodes, s_c)
-    sequence = [h for h in settings.mesh_sequence if h > settings.mesh_step(bool(track.closed))]
+    warm = None  # (problem, outcome) of a converged solve whose multipliers start this one
+    sequence = settings.coarse_steps(bool(track.closed))
     if sequence:
         coarse = settings.model_copy(update={"step": sequence[-1],
                                              "mesh_sequence": sequence[:-1]})
@@ -158,6 +160,7 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
         if cres.converged:
             guess = guess_from_mesh(cprob, cout.v, s_nodes, s_c, cres.lap_time)
             source = f"{sequence[-1]:g} m solution"
+            warm = (cprob, cout)
         t0 = time.perf_counter()
     elif mode in ("optimal", "passive") and settings.warm_start == "locked":
         say(f"{mode} differential: solving the locked axle first (warm start)")
@@ -179,28 +182,43 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
                                            settings.eps_dw, settings.clutch_law == "stick_slip"),
                      "time": lres.lap_time}
             source = "locked solution"
+            warm = (lprob, lout)
         t0 = time.perf_counter()
     start_friction = settings.homotopy_friction[0] if settings.homotopy_friction else friction
     problem = build_problem(model, track, settings, guess, friction=start_friction)
     say(f"{mode}: NLP of {problem.n_variables} variables, {problem.n_constraints} constraints")
     backend = _backend(settings)
     expand = backend == "expand"
-    _, solver_build = build_solver(problem, settings.ipopt, expand=expand)
+    _, solver_build = build_solver(problem, settings.ipopt, expand=expand, warm=warm is not None)
     build_time = time.perf_counter() - t0 + pre_build
     steps: list[tuple[float, float]] = [(f, settings.eps_dw) for f in settings.homotopy_friction]
     if mode == "optimal":
         steps += [(friction, e) for e in settings.homotopy_eps_dw]
     steps.append((friction, settings.eps_dw))
     x0, lam_x, lam_g = None, None, None
+    if warm is not None:
+        x0 = problem.x0
+        lam_x, lam_g = transfer_multipliers(warm[0], warm[1].lam_x, warm[1].lam_g, problem)
     total_iter, total_time, outcome = pre_iter, pre_time, None
+    warm_failed = False
     for k, (fr, eps) in enumerate(steps):
         problem.set_parameters(friction=fr, eps_dw=eps)
         outcome = solve(problem, settings.ipopt, x0=x0, lam_x0=lam_x, lam_g0=lam_g,
-                        expand=expand)
+                        expand=expand, warm=lam_x is not None)
         total_iter += outcome.iterations
         total_time += outcome.solve_time
         say(f"{mode} step {k + 1}/{len(steps)} (friction {fr:g}, eps_dw {eps:g}): "
             f"{outcome.status}, {outcome.iterations} iterations, {outcome.solve_time:.1f} s")
+        if not outcome.converged and lam_x is not None:
+            # a primal-dual warm start that fails is retried cold from the same primal point
+            warm_failed = True
+            say(f"{mode}: the warm start did not converge ({outcome.status}); solving again "
+                "from the same point with IPOPT's default start")
+            outcome = solve(problem, settings.ipopt, x0=x0, expand=expand)
+            total_iter += outcome.iterations
+            total_time += outcome.solve_time
+            say(f"{mode} step {k + 1}/{len(steps)} (cold): {outcome.status}, "
+                f"{outcome.iterations} iterations, {outcome.solve_time:.1f} s")
         x0, lam_x, lam_g = outcome.v, outcome.lam_x, outcome.lam_g
     assert outcome is not None
     result = make_result(problem, outcome.v, {
@@ -210,6 +228,9 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
                   "derivatives": backend, "threads": int(settings.threads),
                   "guess": source, "guess_time": float(guess["time"]),
                   "homotopy_steps": len(steps),
+                  "warm_start": "none" if warm is None else source,
+                  "stage_iterations": total_iter - pre_iter,
+                  "warm_start_failed": warm_failed,
                   **{f"ipopt_{k}": v for k, v in outcome.stats.items()
                      if k.startswith(("t_wall_", "n_call_"))}},
     }, track)
