@@ -42,6 +42,9 @@ from __future__ import annotations
 
 import functools
 import os
+import shlex
+import shutil
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -363,13 +366,20 @@ def jit_options() -> dict:
 
     ``-O1``: on the point model of this module it compiles in a few seconds per derivative
     function and evaluates about as fast as ``-O3`` (docs/ocp.md).  Sources and libraries go
-    to a temporary directory (:func:`_jit_directory`).
+    to a temporary directory (:func:`_jit_directory`).  The compiler is called through
+    :mod:`lsd_ocp.ocp._jitcc`, which keeps the objects in an on-disk cache keyed by the
+    generated source (``LSD_OCP_JIT_CACHE=off`` calls the compiler directly).
     """
     tmp = _jit_directory()
+    opts = {"flags": ["-O1"], "verbose": False, "cleanup": True, "directory": str(tmp) + os.sep}
+    cc = shutil.which("gcc") or shutil.which("cc") or "gcc"
+    if os.environ.get("LSD_OCP_JIT_CACHE", "").lower() != "off":
+        script = Path(__file__).with_name("_jitcc.py")
+        opts["compiler"] = " ".join(shlex.quote(a) for a in (sys.executable, str(script), cc))
+    else:
+        opts["compiler"] = shlex.quote(cc)
     return {"jit": True, "compiler": "shell", "jit_cleanup": True, "jit_temp_suffix": True,
-            "jit_name": "lsd_ocp_jit",
-            "jit_options": {"flags": ["-O1"], "verbose": False, "cleanup": True,
-                            "directory": str(tmp) + os.sep}}
+            "jit_name": "lsd_ocp_jit", "jit_options": opts}
 
 
 @functools.cache
