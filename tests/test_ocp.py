@@ -283,8 +283,8 @@ def test_optimal_gain_over_locked_is_small_on_both_manoeuvres(bend, lane):
     1.6-1.9 % for open).
 
     Not reproduced here: the thesis' larger gain on the lane change.  In this model the gain is
-    at the 1e-4 level on both manoeuvres (bend +0.03 %, lane change -0.007 % at 3 m, i.e. the
-    locked-like optimum), below what separates the local optima IPOPT finds (docs/ocp.md)."""
+    at the 1e-4 level on both manoeuvres (bend +0.039 %, lane change +0.027 % at 3 m; +0.037 % /
+    +0.027 % at 0.5 m), below what separates the local optima IPOPT finds (docs/ocp.md)."""
     for res in (bend, lane):
         t_open, t_locked, t_opt = (res[m].lap_time for m in ("open", "locked", "optimal"))
         gain = (t_locked - t_opt) / t_locked
