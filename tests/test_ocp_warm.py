@@ -154,3 +154,19 @@ def test_failed_warm_start_is_retried_cold(bend, monkeypatch):
     assert res.converged, res.ipopt_status
     assert res.attrs["warm_start_failed"]
     assert any("warm start did not converge" in m for m in msgs)
+
+
+def test_solver_cache_keeps_small_structures_and_drops_the_oldest(monkeypatch):
+    """The NLP/solver caches keep the meshes of a sequence while they are small, and drop the
+    least recently used structures once the total would pass the variable budget."""
+    import lsd_ocp.ocp.problem as P
+
+    monkeypatch.setattr(P, "MAX_CACHED_VARIABLES", 100)
+    sizes = {("a",): 30, ("b",): 30, ("c",): 60}
+    cache = {(("a",), "cold"): 1, (("a",), "warm"): 2, (("b",), "cold"): 3}
+    P.evict(cache, ("b",), 30, sizes)  # 30 + 30 <= 100: nothing dropped
+    assert len(cache) == 3
+    P.evict(cache, ("c",), 60, sizes)  # a + b + c = 120: the oldest (a, both entries) goes
+    assert set(cache) == {(("b",), "cold")}
+    P.evict(cache, ("c",), 200, sizes)  # too big even alone: everything else goes
+    assert cache == {}

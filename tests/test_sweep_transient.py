@@ -122,7 +122,7 @@ parameters:
 metric:
   type: transient
   track: {track}
-  settings: {{step: {STEP}, diff: locked, guess: simple, ipopt: {{max_iter: 2}}}}
+  settings: {{step: {STEP}, diff: locked, guess: simple, mesh_sequence: [], ipopt: {{max_iter: 2}}}}
 """)
     out = tmp_path / "fail.h5"
     result = _run_cli(["sweep", sweep, "--workers", "1", "-o", out], tmp_path)

@@ -19,7 +19,7 @@ from lsd_ocp.config._base import PositiveFloat, StrictModel
 #: Mesh steps [m] of ``mesh_sequence: auto`` for open tracks (False) and closed circuits (True):
 #: the coarsest is solved cold from the guess, each finer one warm-started from the previous
 #: (docs/ocp.md: 90-degree bend at 0.5 m and Brands Hatch at 3 m).
-AUTO_MESH_LEVELS = {False: (4.0, 2.0), True: (12.0, 6.0)}
+AUTO_MESH_LEVELS = {False: (8.0, 4.0, 2.0), True: (24.0, 12.0, 6.0)}
 
 #: Differential modes of the transient problem.
 DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
@@ -144,7 +144,7 @@ class TransientSettings(StrictModel):
         "auto",
         description="coarser mesh steps [m] solved first, each solution and its multipliers "
         "interpolated onto the next mesh as a primal-dual warm start (ocp/warm.py); 'auto': "
-        "the levels of AUTO_MESH_LEVELS (open tracks 4 and 2 m, closed circuits 12 and 6 m) "
+        "the levels of AUTO_MESH_LEVELS (open tracks 8, 4 and 2 m, closed circuits 24, 12 and 6 m) "
         "that are at least twice the step; [] solves on 'step' directly",
     )
     derivatives: Literal["auto", "jit", "virtual", "expand"] = Field(

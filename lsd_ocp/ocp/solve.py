@@ -126,15 +126,18 @@ def build_solver(problem: Any, ipopt: Any, *, expand: bool = False,
     (:mod:`lsd_ocp.ocp.backend`); ``warm`` adds the primal-dual warm-start options
     (:data:`lsd_ocp.ocp.warm.WARM_START_OPTIONS`)."""
     key = (problem.key, ipopt.model_dump_json(), bool(expand), bool(warm))
-    hit = _SOLVERS.get(key)
+    hit = _SOLVERS.pop(key, None)
     if hit is not None:
+        _SOLVERS[key] = hit  # most recently used last
         return hit[0], 0.0
     t0 = time.perf_counter()
     solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand, warm))
     dt = time.perf_counter() - t0
-    # one structure at a time (built solvers hold large graphs), cold and warm options
-    for k in [k for k in _SOLVERS if k[0] != problem.key]:
-        del _SOLVERS[k]
+    # a few structures (the meshes of a mesh sequence), cold and warm options of each
+    from lsd_ocp.ocp.problem import _SIZES, evict
+
+    _SIZES.setdefault(problem.key, problem.n_variables)
+    evict(_SOLVERS, problem.key, problem.n_variables, _SIZES)
     _SOLVERS[key] = (solver, dt)
     return solver, dt
 
