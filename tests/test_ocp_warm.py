@@ -159,14 +159,16 @@ def test_failed_warm_start_is_retried_cold(bend, monkeypatch):
 def test_solver_cache_keeps_small_structures_and_drops_the_oldest(monkeypatch):
     """The NLP/solver caches keep the meshes of a sequence while they are small, and drop the
     least recently used structures once the total would pass the variable budget."""
-    import lsd_ocp.ocp.problem as P
+    import lsd_ocp.ocp.cache as C
 
-    monkeypatch.setattr(P, "MAX_CACHED_VARIABLES", 100)
-    sizes = {("a",): 30, ("b",): 30, ("c",): 60}
-    cache = {(("a",), "cold"): 1, (("a",), "warm"): 2, (("b",), "cold"): 3}
-    P.evict(cache, ("b",), 30, sizes)  # 30 + 30 <= 100: nothing dropped
+    monkeypatch.setattr(C, "MAX_CACHED_VARIABLES", 100)
+    cache = C.StructureCache()
+    cache.put(("a",), 30, 1, "cold")
+    cache.put(("a",), 30, 2, "warm")
+    cache.put(("b",), 30, 3, "cold")  # 30 + 30 <= 100: nothing dropped
     assert len(cache) == 3
-    P.evict(cache, ("c",), 60, sizes)  # a + b + c = 120: the oldest (a, both entries) goes
-    assert set(cache) == {(("b",), "cold")}
-    P.evict(cache, ("c",), 200, sizes)  # too big even alone: everything else goes
-    assert cache == {}
+    assert cache.get(("a",), "warm") == 2 and cache.get(("b",), "cold") == 3  # b used last
+    cache.put(("c",), 60, 4)  # a + b + c = 120: the oldest (a, both entries) goes
+    assert cache.structures() == [("b",), ("c",)] and cache.get(("a",), "cold") is None
+    cache.put(("d",), 200, 5)  # too big even alone: everything else goes
+    assert cache.structures() == [("d",)] and len(cache) == 1

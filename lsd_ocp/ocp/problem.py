@@ -57,6 +57,7 @@ from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.smooth import smooth_max, smooth_min
 from lsd_ocp.models.transient import TransientModel, driven_axle_torque
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
+from lsd_ocp.ocp.cache import StructureCache
 from lsd_ocp.ocp.collocation import Collocation, collocation
 
 __all__ = [
@@ -475,31 +476,7 @@ class OcpProblem:
             self.p0[3] = nominal_time
 
 
-_NLP_CACHE: dict[tuple, tuple] = {}
-_SIZES: dict[tuple, int] = {}  # structure key -> decision variables
-#: Problem structures whose NLP graphs and built solvers are kept in the process (least recently
-#: used dropped first) while their decision vectors total at most this many variables: the
-#: meshes of a manoeuvre's mesh sequence stay, so that a re-solve (sweep point, friction)
-#: rebuilds nothing; on a circuit only the finest (each kept structure costs ~4 kB per variable:
-#: Brands Hatch's 24/12/6/3 m chain peaked at 1.27 GiB with all kept, 1.03 GiB with a 100 000
-#: budget, 0.91 GiB with one structure at a time).
-MAX_CACHED_VARIABLES = 50_000
-
-
-def evict(cache: dict, structure: Any, size: int, sizes: dict) -> None:
-    """Drop the least recently used entries of ``cache`` (keys ``(structure, ...)`` or
-    ``structure``) until the structures left plus ``structure`` (``size`` variables) total at
-    most :data:`MAX_CACHED_VARIABLES`; ``sizes`` maps structure -> variables."""
-    def struct(k: Any) -> Any:
-        return k[0] if isinstance(k, tuple) and k and isinstance(k[0], tuple) else k
-
-    while True:
-        kept = {struct(k) for k in cache} - {structure}
-        if not kept or sum(sizes[k] for k in kept) + size <= MAX_CACHED_VARIABLES:
-            return
-        oldest = struct(next(k for k in cache if struct(k) != structure))
-        for k in [k for k in cache if struct(k) == oldest]:
-            del cache[k]
+_NLP_CACHE = StructureCache()  # structure key -> (model, nlp, blocks, unpack, key)
 
 
 def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
@@ -547,9 +524,8 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     the derivative sweeps of CasADi's sparse AD to the few inputs of one point.
     """
     key = (id(model), col.scheme, col.degree, N, closed, float(regularisation), int(threads))
-    hit = _NLP_CACHE.pop(key, None)
+    hit = _NLP_CACHE.get(key)
     if hit is not None and hit[0] is model:
-        _NLP_CACHE[key] = hit  # most recently used last
         return hit[1:]
     nz, nw, d = model.n_z, model.n_w, col.degree
     n_v = nz * (N + 1) + nz * N * d + nw * N
@@ -591,9 +567,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     W_phys = Wv * ws
     unpack = ca.Function("unpack", [v], [Zn * zs, Zc * zs, W_phys], ["v"], ["Zn", "Zc", "W"])
     nlp = {"x": v, "p": p, "f": J, "g": g}
-    _SIZES[key] = n_v
-    evict(_NLP_CACHE, key, n_v, _SIZES)  # the MX graphs are large
-    _NLP_CACHE[key] = (model, nlp, blocks, unpack, key)
+    _NLP_CACHE.put(key, n_v, (model, nlp, blocks, unpack, key))  # the MX graphs are large
     return nlp, blocks, unpack, key
 
 

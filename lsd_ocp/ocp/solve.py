@@ -27,12 +27,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from lsd_ocp.ocp.cache import StructureCache
+
 __all__ = ["SolveOutcome", "build_solver", "clear_cache", "limit_blas_threads", "solve"]
 
 #: IPOPT return statuses that count as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
-_SOLVERS: dict[tuple, tuple[ca.Function, float]] = {}
+#: Built solvers per problem structure; entry = (IPOPT options, expand, warm).
+_SOLVERS = StructureCache()
 
 
 @dataclass
@@ -125,20 +128,15 @@ def build_solver(problem: Any, ipopt: Any, *, expand: bool = False,
     time [s] (0 from the cache).  ``expand`` expands the MX graph to SX first
     (:mod:`lsd_ocp.ocp.backend`); ``warm`` adds the primal-dual warm-start options
     (:data:`lsd_ocp.ocp.warm.WARM_START_OPTIONS`)."""
-    key = (problem.key, ipopt.model_dump_json(), bool(expand), bool(warm))
-    hit = _SOLVERS.pop(key, None)
+    entry = (ipopt.model_dump_json(), bool(expand), bool(warm))
+    hit = _SOLVERS.get(problem.key, entry)
     if hit is not None:
-        _SOLVERS[key] = hit  # most recently used last
         return hit[0], 0.0
     t0 = time.perf_counter()
     solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand, warm))
     dt = time.perf_counter() - t0
     # a few structures (the meshes of a mesh sequence), cold and warm options of each
-    from lsd_ocp.ocp.problem import _SIZES, evict
-
-    _SIZES.setdefault(problem.key, problem.n_variables)
-    evict(_SOLVERS, problem.key, problem.n_variables, _SIZES)
-    _SOLVERS[key] = (solver, dt)
+    _SOLVERS.put(problem.key, problem.n_variables, (solver, dt), entry)
     return solver, dt
 
 

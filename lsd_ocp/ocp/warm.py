@@ -104,24 +104,24 @@ def transfer_multipliers(src: Any, lam_x: np.ndarray, lam_g: np.ndarray,
     mid_s = 0.5 * (src.s_nodes[1:] + src.s_nodes[:-1])
     mid_d = 0.5 * (dst.s_nodes[1:] + dst.s_nodes[:-1])
 
-    def colloc_density(block: np.ndarray, n_rows: int) -> np.ndarray:
-        """(n_rows, N_dst d) target values from a source (n_rows, N_src d) block."""
+    def colloc_density(block: np.ndarray) -> np.ndarray:
+        """(rows, N_dst d) target values from a source (rows, N_src d) block."""
         dens = block / (src.h * wq_s)[None, :]
         return _interp(sc_s, dens, sc_d, period) * (dst.h * wq_d)[None, :]
 
     # constraint multipliers
     gs, gd = src.g_blocks, dst.g_blocks
-    nzs, nzd = ms.n_z, md.n_z
+    nzs = ms.n_z
     lg = np.asarray(lam_g, float)
     defect = _remap(lg[gs["defect"]].reshape(nzs, Ns * d, order="F"), zmap)
     cont = _remap(lg[gs["continuity"]].reshape(nzs, Ns, order="F"), zmap)
     path = lg[gs["path"]].reshape(-1, Ns * d, order="F")
     bnd = lg[gs["boundary"]]
     out_g = np.zeros(dst.n_constraints)
-    out_g[gd["defect"]] = colloc_density(defect, nzd).ravel(order="F")
+    out_g[gd["defect"]] = colloc_density(defect).ravel(order="F")
     out_g[gd["continuity"]] = _interp(src.s_nodes[1:], cont, dst.s_nodes[1:],
                                       period).ravel(order="F")
-    out_g[gd["path"]] = colloc_density(path, path.shape[0]).ravel(order="F")
+    out_g[gd["path"]] = colloc_density(path).ravel(order="F")
     if src.closed:  # z(L) - z(0): one row per state
         out_g[gd["boundary"]] = _remap(bnd[:, None], zmap).ravel()
     elif bnd.size == gd["boundary"].stop - gd["boundary"].start:  # the start's load residual
@@ -134,7 +134,7 @@ def transfer_multipliers(src: Any, lam_x: np.ndarray, lam_g: np.ndarray,
     xc = _remap(lx[i0:i1].reshape(nzs, Ns * d, order="F"), zmap)
     xw = _remap(lx[i1:].reshape(ms.n_w, Ns, order="F"), wmap)
     out_xn = _interp(src.s_nodes, xn, dst.s_nodes, None)
-    out_xc = colloc_density(xc, nzd)
+    out_xc = colloc_density(xc)
     out_xw = _interp(mid_s, xw / src.h, mid_d, period) * dst.h
     out_x = np.concatenate([out_xn.ravel(order="F"), out_xc.ravel(order="F"),
                             out_xw.ravel(order="F")])
