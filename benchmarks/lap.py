@@ -6,7 +6,7 @@ optimal LSD, 3 m mesh, periodic).  Each case runs in its own process so that the
 that case's.  Targets (issue 5): bend <= 10 s; Brands Hatch <= 60 s and <= 1 GB on 2 cores.
 
 Run: ``python benchmarks/lap.py [bend|brands|all] [--mode optimal] [--step M]
-[--derivatives auto|jit|virtual|expand] [--sequence 2.0 ...]``
+[--derivatives auto|jit|virtual|expand] [--sequence 2.0 ...] [--degree 3]``
 (prints figures; no assertions).
 """
 
@@ -26,7 +26,7 @@ CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0)}
 
 
 def run_case(name: str, mode: str, step: float | None, derivatives: str,
-             sequence: list[float] | str) -> None:
+             sequence: list[float] | str, degree: int = 3) -> None:
     """Solve one case in this process and print its figures."""
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.jobs.lap import load_lap_config
@@ -37,7 +37,8 @@ def run_case(name: str, mode: str, step: float | None, derivatives: str,
     t0 = time.perf_counter()
     cfg, _ = load_lap_config(ROOT / "tracks" / f"{track_name}.yaml")
     track = cfg.source.build(cfg.name)
-    st = TransientSettings(step=step, derivatives=derivatives, mesh_sequence=sequence)
+    st = TransientSettings(step=step, derivatives=derivatives, mesh_sequence=sequence,
+                           degree=degree)
     msgs: list[str] = []
     res, prob, build = solve_transient(cfg.vehicle, track, st, mode=mode, friction=cfg.friction,
                                        progress=msgs.append)
@@ -68,15 +69,17 @@ def main() -> None:
     ap.add_argument("--sequence", type=float, nargs="*", default=None,
                     help="coarser mesh steps solved first [m] (default: the settings' 'auto'; "
                     "no value: solve on the step directly)")
+    ap.add_argument("--degree", type=int, default=3,
+                    help="collocation degree (default 3, the settings' default)")
     ap.add_argument("--inproc", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case != "all" and args.inproc:
         seq = "auto" if args.sequence is None else args.sequence
-        run_case(args.case, args.mode, args.step, args.derivatives, seq)
+        run_case(args.case, args.mode, args.step, args.derivatives, seq, args.degree)
         return
     for case in CASES if args.case == "all" else [args.case]:
         cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc",
-               "--derivatives", args.derivatives]
+               "--derivatives", args.derivatives, "--degree", str(args.degree)]
         if args.sequence is not None:
             cmd += ["--sequence", *map(str, args.sequence)]  # an empty list stays empty
         if args.step:

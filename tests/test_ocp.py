@@ -348,6 +348,21 @@ def test_mesh_halving(tmp_path):
     assert abs(t[1.0] - t[2.0]) / t[1.0] < 2e-3
 
 
+def test_collocation_degrees_agree(tmp_path):
+    """Radau IIA with 2 and with 3 points per interval (order 3 and 5) on the same 2 m mesh give
+    the same manoeuvre time to well within the mesh-halving tolerance (docs/ocp.md quotes the
+    same agreement on the bend and Brands Hatch: 0.001 % and 0.005 %)."""
+    car, track = _load(_track_file(tmp_path, SHORT))
+    t = {}
+    for degree in (2, 3):
+        st = TransientSettings(step=2.0, guess="simple", degree=degree)
+        res, prob, _ = solve_transient(car, track, st, mode="open")
+        assert res.converged, res.ipopt_status
+        assert prob.colloc.degree == degree
+        t[degree] = res.lap_time
+    assert abs(t[2] - t[3]) / t[3] < 5e-4
+
+
 def test_mesh_sequence_reaches_the_direct_solution(tmp_path):
     """Solving on 4 m first and interpolating onto 2 m gives the 2 m solution of the direct
     solve (same time to solver tolerance); and a solution interpolated onto its own mesh is
