@@ -337,14 +337,17 @@ def test_passive_never_faster_than_optimal(tmp_path):
 # --------------------------------------------------------------------------------------------
 # Discretisation and the model
 # --------------------------------------------------------------------------------------------
+def _open_time(car, track, **settings) -> tuple[float, object]:
+    """Manoeuvre time [s] and problem of a converged open-diff solve from the simple guess."""
+    res, prob, _ = solve_transient(car, track, TransientSettings(guess="simple", **settings),
+                                   mode="open")
+    assert res.converged, res.ipopt_status
+    return res.lap_time, prob
+
+
 def test_mesh_halving(tmp_path):
     car, track = _load(_track_file(tmp_path, SHORT))
-    t = {}
-    for step in (2.0, 1.0):
-        st = TransientSettings(step=step, guess="simple")
-        res = solve_transient(car, track, st, mode="open")[0]
-        assert res.converged, res.ipopt_status
-        t[step] = res.lap_time
+    t = {step: _open_time(car, track, step=step)[0] for step in (2.0, 1.0)}
     assert abs(t[1.0] - t[2.0]) / t[1.0] < 2e-3
 
 
@@ -355,11 +358,8 @@ def test_collocation_degrees_agree(tmp_path):
     car, track = _load(_track_file(tmp_path, SHORT))
     t = {}
     for degree in (2, 3):
-        st = TransientSettings(step=2.0, guess="simple", degree=degree)
-        res, prob, _ = solve_transient(car, track, st, mode="open")
-        assert res.converged, res.ipopt_status
+        t[degree], prob = _open_time(car, track, step=2.0, degree=degree)
         assert prob.colloc.degree == degree
-        t[degree] = res.lap_time
     assert abs(t[2] - t[3]) / t[3] < 5e-4
 
 
