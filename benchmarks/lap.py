@@ -2,10 +2,13 @@
 size, peak RSS and IPOPT's function-evaluation timings.
 
 Cases: ``bend`` (90-degree bend, optimal LSD, 0.5 m mesh) and ``brands`` (Brands Hatch GP,
-optimal LSD, 3 m mesh, periodic).  Each case runs in its own process so that the peak RSS is
-that case's.  Targets (issue 5): bend <= 10 s; Brands Hatch <= 60 s and <= 1 GB on 2 cores.
+optimal LSD, 3 m mesh, periodic); ``all`` runs these two.  Each case runs in its own process so
+that the peak RSS is that case's.  Targets (issue 5): bend <= 10 s; Brands Hatch <= 60 s and
+<= 1 GB on 2 cores.  Two more circuits, with the same settings, show that laps converge
+without per-track tuning: ``norisring`` (2.3 km, the length of the peer's lap in issue 5) and
+``spielberg`` (4.3 km).
 
-Run: ``python benchmarks/lap.py [bend|brands|all] [--mode optimal] [--step M]
+Run: ``python benchmarks/lap.py [bend|brands|norisring|spielberg|all] [--mode optimal] [--step M]
 [--derivatives auto|jit|virtual|expand] [--sequence 2.0 ...] [--degree 3]``
 (prints figures; no assertions).
 """
@@ -22,7 +25,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from _util import ROOT, peak_rss_mib
 
-CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0)}
+CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0),
+         "norisring": ("norisring", 3.0), "spielberg": ("spielberg", 3.0)}
+ALL = ("bend", "brands")
 
 
 def run_case(name: str, mode: str, step: float | None, derivatives: str,
@@ -77,7 +82,7 @@ def main() -> None:
         seq = "auto" if args.sequence is None else args.sequence
         run_case(args.case, args.mode, args.step, args.derivatives, seq, args.degree)
         return
-    for case in CASES if args.case == "all" else [args.case]:
+    for case in ALL if args.case == "all" else [args.case]:
         cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc",
                "--derivatives", args.derivatives, "--degree", str(args.degree)]
         if args.sequence is not None:

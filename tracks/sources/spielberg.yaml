@@ -1,0 +1,8 @@
+# Red Bull Ring (Spielberg) GP circuit: TUMFTM racetrack-database centreline
+# (LGPL-3.0, see ../data/SOURCE.md), points in driving order. Closed loop, 4315.4 m.
+type: csv
+file: ../data/Spielberg.csv
+closed: true
+reverse: false
+smoothing: 20.0   # m: as Brands Hatch (docs/tracks.md)
+step: 1.0         # m
