@@ -450,6 +450,49 @@ def test_job_failure_writes_unconverged_file(tmp_path):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+def test_line_qp_agrees_with_dense_bvls_on_the_bend():
+    """The sparse QP (IPOPT) and scipy's dense bounded-variable least squares give the same
+    minimum (two methods; the offsets differ by millimetres along the flat directions)."""
+    from scipy.optimize import lsq_linear
+
+    from lsd_ocp.ocp.guess import LINE_MARGIN, bounded_least_squares, curvature_operator
+
+    cfg, _ = load_lap_config(ROOT / "tracks" / "bend_90.yaml")
+    tr = cfg.source.build(cfg.name)
+    A = curvature_operator(tr.kappa, float(np.mean(np.diff(tr.s))), closed=False)
+    lo = np.minimum(-tr.width_left_at(tr.s) + LINE_MARGIN, 0.0)
+    hi = np.maximum(tr.width_right_at(tr.s) - LINE_MARGIN, 0.0)
+    ref = lsq_linear(A.toarray(), -tr.kappa, bounds=(lo, hi), method="bvls").x
+    x = bounded_least_squares(A, -tr.kappa, lo, hi)
+
+    def cost(v):
+        return float(np.sum((A @ v + tr.kappa) ** 2))
+
+    assert cost(x) == pytest.approx(cost(ref), rel=1e-6)
+    assert np.abs(x - ref).max() < 0.02  # m
+
+
+def test_line_qp_satisfies_kkt_on_a_full_circuit():
+    """Norisring (closed, 2 296 samples): the bounded least-squares optimum satisfies its KKT
+    conditions — zero gradient inside the bounds, gradient pointing out of an active bound."""
+    from lsd_ocp.ocp.guess import LINE_MARGIN, bounded_least_squares, curvature_operator
+
+    cfg, _ = load_lap_config(ROOT / "tracks" / "norisring.yaml")
+    tr = cfg.source.build(cfg.name)
+    s, kap = tr.s[:-1], tr.kappa[:-1]
+    A = curvature_operator(kap, float(np.mean(np.diff(tr.s))), closed=True)
+    lo = np.minimum(-tr.width_left_at(s) + LINE_MARGIN, 0.0)
+    hi = np.maximum(tr.width_right_at(s) - LINE_MARGIN, 0.0)
+    x = bounded_least_squares(A, -kap, lo, hi)
+    grad = 2 * A.T @ (A @ x + kap)
+    tol = 1e-5 * np.abs(2 * A.T @ kap).max()  # 1e-5 of the gradient at the centreline
+    at_lo, at_hi = x <= lo + 1e-4, x >= hi - 1e-4  # within 0.1 mm of an edge
+    free = ~(at_lo | at_hi)
+    assert at_lo.any() and at_hi.any() and free.sum() > 0.5 * x.size
+    assert np.all(np.abs(grad[free]) <= tol)
+    assert np.all(grad[at_lo] >= -tol) and np.all(grad[at_hi] <= tol)
+
+
 def test_min_curvature_line_stays_inside_and_flattens_the_bend():
     """The minimum-curvature guess line respects the edges (with its margin) and lowers the
     bend's peak curvature below the centreline's 1/30 m^-1 by using the width (the line's
