@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-import lsd_ocp.ocp.guess as guess
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.jobs.lap import load_lap_config
 from lsd_ocp.jobs.lap_transient import solve_transient
+from lsd_ocp.ocp.guess import car_ggv_map
 from lsd_ocp.qss.lap import cornering_limit
 
 RADIUS = 150.0  # m, tracks/sources/skid_pan.yaml
@@ -69,10 +69,7 @@ def test_speed_agrees_with_the_qss_cornering_limit(skid_pan):
     ``U^2 / R = ay_peak(U)`` of the car's GG-V map (measured: 1.1 % below; the GG-V map uses
     the car's plate LSD and the QSS point model, the lap the exactly locked axle)."""
     cfg, _, _, _, a = skid_pan
-    key = (cfg.vehicle.model_dump_json(), float(cfg.friction))
-    if key not in guess._GGV_CACHE:  # normally left there by the solve's QSS guess
-        guess.qss_profile(skid_pan[1], cfg.vehicle, cfg.friction)
-    ggv = guess._GGV_CACHE[key]
+    ggv = car_ggv_map(cfg.vehicle, cfg.friction)  # the map behind the solve's QSS guess
     r_line = RADIUS - np.mean(a["n"])
     u_qss = float(cornering_limit(ggv, np.array([1.0 / r_line]))[0])
     assert np.mean(a["speed"]) == pytest.approx(u_qss, rel=0.03)

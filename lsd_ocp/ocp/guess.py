@@ -29,6 +29,7 @@ __all__ = [
     "SIMPLE_V_MAX",
     "Profile",
     "bounded_least_squares",
+    "car_ggv_map",
     "curvature_operator",
     "guess_from_profile",
     "min_curvature_line",
@@ -182,15 +183,13 @@ def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
     return Profile(s=s, U=v, ax=ax, time=t, source="simple")
 
 
-def qss_profile(track: Any, car: Any, friction: float = 1.0,
-                start_speed: float | None = None, on_line: bool = False) -> Profile:
-    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction),
-    on the centreline or (``on_line``) on the minimum-curvature line (:func:`min_curvature_line`).
+def car_ggv_map(car: Any, friction: float = 1.0) -> Any:
+    """The car's GG-V map behind :func:`qss_profile` (the ``gg`` settings at 37 points, the
+    speeds of the QSS lap job; IPOPT, about 4 s), cached per car and friction in the process.
     """
     from lsd_ocp.jobs.common import build_models
     from lsd_ocp.jobs.lap import default_map_speeds
     from lsd_ocp.qss.gg import GGSolver
-    from lsd_ocp.qss.lap import qss_lap
 
     key = (car.model_dump_json(), float(friction))
     ggv = _GGV_CACHE.get(key)
@@ -200,6 +199,17 @@ def qss_profile(track: Any, car: Any, friction: float = 1.0,
         res = GGSolver(vm, tyre, settings).compute(default_map_speeds(car), lam=friction)
         ggv = res.ggv_map()
         _GGV_CACHE[key] = ggv
+    return ggv
+
+
+def qss_profile(track: Any, car: Any, friction: float = 1.0,
+                start_speed: float | None = None, on_line: bool = False) -> Profile:
+    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction),
+    on the centreline or (``on_line``) on the minimum-curvature line (:func:`min_curvature_line`).
+    """
+    from lsd_ocp.qss.lap import qss_lap
+
+    ggv = car_ggv_map(car, friction)
     s, kappa = track.s, track.kappa
     line = min_curvature_line(track) if on_line else None
     s_q, k_q = (line[3], line[2]) if line is not None else (s, kappa)
