@@ -455,18 +455,15 @@ def test_line_qp_agrees_with_dense_bvls_on_the_bend():
     minimum (two methods; the offsets differ by millimetres along the flat directions)."""
     from scipy.optimize import lsq_linear
 
-    from lsd_ocp.ocp.guess import LINE_MARGIN, bounded_least_squares, curvature_operator
+    from lsd_ocp.ocp.guess import bounded_least_squares, line_problem
 
     cfg, _ = load_lap_config(ROOT / "tracks" / "bend_90.yaml")
-    tr = cfg.source.build(cfg.name)
-    A = curvature_operator(tr.kappa, float(np.mean(np.diff(tr.s))), closed=False)
-    lo = np.minimum(-tr.width_left_at(tr.s) + LINE_MARGIN, 0.0)
-    hi = np.maximum(tr.width_right_at(tr.s) - LINE_MARGIN, 0.0)
-    ref = lsq_linear(A.toarray(), -tr.kappa, bounds=(lo, hi), method="bvls").x
-    x = bounded_least_squares(A, -tr.kappa, lo, hi)
+    _, kap, _, A, lo, hi = line_problem(cfg.source.build(cfg.name))
+    ref = lsq_linear(A.toarray(), -kap, bounds=(lo, hi), method="bvls").x
+    x = bounded_least_squares(A, -kap, lo, hi)
 
     def cost(v):
-        return float(np.sum((A @ v + tr.kappa) ** 2))
+        return float(np.sum((A @ v + kap) ** 2))
 
     assert cost(x) == pytest.approx(cost(ref), rel=1e-6)
     assert np.abs(x - ref).max() < 0.02  # m
@@ -475,14 +472,10 @@ def test_line_qp_agrees_with_dense_bvls_on_the_bend():
 def test_line_qp_satisfies_kkt_on_a_full_circuit():
     """Norisring (closed, 2 296 samples): the bounded least-squares optimum satisfies its KKT
     conditions — zero gradient inside the bounds, gradient pointing out of an active bound."""
-    from lsd_ocp.ocp.guess import LINE_MARGIN, bounded_least_squares, curvature_operator
+    from lsd_ocp.ocp.guess import bounded_least_squares, line_problem
 
     cfg, _ = load_lap_config(ROOT / "tracks" / "norisring.yaml")
-    tr = cfg.source.build(cfg.name)
-    s, kap = tr.s[:-1], tr.kappa[:-1]
-    A = curvature_operator(kap, float(np.mean(np.diff(tr.s))), closed=True)
-    lo = np.minimum(-tr.width_left_at(s) + LINE_MARGIN, 0.0)
-    hi = np.maximum(tr.width_right_at(s) - LINE_MARGIN, 0.0)
+    _, kap, _, A, lo, hi = line_problem(cfg.source.build(cfg.name))
     x = bounded_least_squares(A, -kap, lo, hi)
     grad = 2 * A.T @ (A @ x + kap)
     tol = 1e-5 * np.abs(2 * A.T @ kap).max()  # 1e-5 of the gradient at the centreline

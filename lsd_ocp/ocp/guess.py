@@ -32,6 +32,7 @@ __all__ = [
     "car_ggv_map",
     "curvature_operator",
     "guess_from_profile",
+    "line_problem",
     "min_curvature_line",
     "qss_profile",
     "simple_profile",
@@ -111,6 +112,24 @@ def bounded_least_squares(A: Any, b: np.ndarray, lo: np.ndarray, hi: np.ndarray)
     return np.array(sol["x"], dtype=float).ravel()
 
 
+def line_problem(track: Any, margin: float = LINE_MARGIN) -> tuple:
+    """The bounded least squares behind :func:`min_curvature_line`: ``min ||A n + kappa||^2``
+    with ``lo <= n <= hi`` on ``track``'s samples (a closed track without its repeated last
+    sample).  Returns ``s, kappa, h, A, lo, hi`` (``h`` the mean step [m], ``A`` from
+    :func:`curvature_operator`, ``lo``/``hi`` the edges less ``margin`` [m], never excluding
+    the centreline)."""
+    s = np.asarray(track.s, dtype=float)
+    kap = np.asarray(track.kappa, dtype=float)
+    closed = bool(track.closed)
+    if closed:
+        s, kap = s[:-1], kap[:-1]
+    h = float(np.mean(np.diff(s))) if s.size > 1 else 1.0
+    A = curvature_operator(kap, h, closed)
+    lo = -np.asarray(track.width_left_at(s), dtype=float) + margin
+    hi = np.asarray(track.width_right_at(s), dtype=float) - margin
+    return s, kap, h, A, np.minimum(lo, 0.0), np.maximum(hi, 0.0)
+
+
 def min_curvature_line(track: Any, margin: float = LINE_MARGIN) -> tuple[np.ndarray, ...]:
     """A minimum-curvature racing line on ``track``'s samples.
 
@@ -128,17 +147,8 @@ def min_curvature_line(track: Any, margin: float = LINE_MARGIN) -> tuple[np.ndar
         Offset [m], heading relative to the centreline [rad], the line's curvature [1/m] and
         its arc length [m] at the samples.
     """
-    s = np.asarray(track.s, dtype=float)
-    kap = np.asarray(track.kappa, dtype=float)
+    s, kap, h, A, lo, hi = line_problem(track, margin)
     closed = bool(track.closed)
-    if closed:
-        s, kap = s[:-1], kap[:-1]
-    m = s.size
-    h = float(np.mean(np.diff(s))) if m > 1 else 1.0
-    A = curvature_operator(kap, h, closed)
-    lo = -np.asarray(track.width_left_at(s), dtype=float) + margin
-    hi = np.asarray(track.width_right_at(s), dtype=float) - margin
-    lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
     x = bounded_least_squares(A, -kap, lo, hi)
     n = np.clip(x, lo, hi)
     kap_line = A @ n + kap
