@@ -49,7 +49,14 @@ class IpoptSettings(StrictModel):
         "here, docs/ocp.md)",
     )
     linear_solver: Literal["mumps", "ma27", "ma57", "ma86", "ma97", "spral"] = Field(
-        "mumps", description="sparse linear solver (MUMPS ships with CasADi)"
+        "mumps",
+        description="sparse linear solver: MUMPS (default) and SPRAL ship with CasADi; the "
+        "HSL solvers ma27/ma57/ma86/ma97 need the licensed HSL library (see hsllib)",
+    )
+    hsllib: str | None = Field(
+        None,
+        description="path of the HSL library (libhsl.so / libcoinhsl.so) that IPOPT loads for "
+        "the ma* linear solvers; default: IPOPT's search of the library path",
     )
     print_level: int = Field(0, ge=0, le=12, description="IPOPT print level")
     print_timing_statistics: bool = Field(False, description="IPOPT timing table at the end")

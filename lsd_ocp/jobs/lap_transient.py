@@ -102,6 +102,12 @@ def solve_transient(car: Any, track: Any, settings: Any, *, mode: str, friction:
     first and its solution starts the optimal one (its build and solve times are included).
     Nothing is written and nothing is raised on solver failure.
     """
+    from lsd_ocp.ocp.solve import check_linear_solver
+
+    try:
+        check_linear_solver(settings.ipopt)
+    except ValueError as exc:
+        raise InputError(f"transient.{exc}") from None
     result, problem, _, build_time = _solve(car, track, settings, mode, friction,
                                             progress or (lambda _msg: None))
     return result, problem, build_time
@@ -295,8 +301,11 @@ def run_transient(
         st = st.model_copy(update={"diff": "car"})
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
     track = cfg.source.build(cfg.name)
-    result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
-                                                  friction=cfg.friction, progress=progress)
+    try:
+        result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
+                                                      friction=cfg.friction, progress=progress)
+    except InputError as exc:  # a setting of the track file's transient section
+        raise InputError(f"{path}: {exc}") from None
     out = Path(output) if output is not None else (
         Path("results") / f"{cfg.name}_transient_{mode}.h5"
     )

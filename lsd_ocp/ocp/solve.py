@@ -29,10 +29,14 @@ import numpy as np
 
 from lsd_ocp.ocp.cache import StructureCache
 
-__all__ = ["SolveOutcome", "build_solver", "clear_cache", "limit_blas_threads", "solve"]
+__all__ = ["HSL_SOLVERS", "SolveOutcome", "build_solver", "check_linear_solver", "clear_cache",
+           "limit_blas_threads", "linear_solver_available", "solve"]
 
 #: IPOPT return statuses that count as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+#: IPOPT linear solvers from the (licensed) HSL library, which IPOPT loads at run time.
+HSL_SOLVERS = ("ma27", "ma57", "ma86", "ma97")
 
 #: Built solvers per problem structure; entry = (IPOPT options, expand, warm).
 _SOLVERS = StructureCache()
@@ -95,6 +99,45 @@ def limit_blas_threads() -> bool:
     return False
 
 
+@functools.cache
+def linear_solver_available(name: str, hsllib: str | None = None) -> bool:
+    """True when IPOPT loads and runs the linear solver ``name`` here.
+
+    Solves a two-variable QP with it (a few milliseconds).  MUMPS and SPRAL ship with
+    CasADi; the HSL solvers are loaded at run time from ``hsllib`` (or IPOPT's default
+    ``libhsl.so`` on the library path), and IPOPT answers ``Invalid_Option`` without it.
+    """
+    x = ca.MX.sym("x", 2)
+    opts: dict[str, Any] = {"linear_solver": name, "print_level": 0, "sb": "yes"}
+    if hsllib:
+        opts["hsllib"] = hsllib
+    try:
+        probe = ca.nlpsol("lsd_ocp_linear_solver_probe", "ipopt",
+                          {"x": x, "f": ca.sumsqr(x - 1.0), "g": x[0] + x[1]},
+                          {"print_time": False, "ipopt": opts})
+        sol = probe(x0=0.0, lbg=0.0, ubg=1.0)
+    except RuntimeError:
+        return False
+    ok = probe.stats().get("return_status") == "Solve_Succeeded"
+    return ok and bool(np.allclose(np.asarray(sol["x"]).ravel(), 0.5, atol=1e-6))
+
+
+def check_linear_solver(ipopt: Any) -> None:
+    """Raise ``ValueError`` (naming the setting) when IPOPT cannot load ``ipopt.linear_solver``.
+
+    Only the HSL solvers are probed; MUMPS and SPRAL come with CasADi.
+    """
+    name = ipopt.linear_solver
+    if name not in HSL_SOLVERS or linear_solver_available(name, ipopt.hsllib):
+        return
+    where = f"from ipopt.hsllib = {ipopt.hsllib!r}" if ipopt.hsllib else (
+        "(no ipopt.hsllib given, and IPOPT found no libhsl.so on the library path)")
+    raise ValueError(
+        f"ipopt.linear_solver: IPOPT cannot load the HSL solver {name!r} {where}; the HSL "
+        "library is licensed and not installed with lsd-ocp: set ipopt.hsllib to its path, or "
+        "use 'mumps' (the default) or 'spral', which ship with CasADi")
+
+
 def _options(ipopt: Any, expand: bool, warm: bool = False) -> dict:
     opts = {
         "expand": bool(expand),
@@ -114,6 +157,8 @@ def _options(ipopt: Any, expand: bool, warm: bool = False) -> dict:
             "bound_relax_factor": 1e-8,
         },
     }
+    if ipopt.hsllib:
+        opts["ipopt"]["hsllib"] = str(ipopt.hsllib)
     if warm:
         from lsd_ocp.ocp.warm import WARM_START_OPTIONS
 
