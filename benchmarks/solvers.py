@@ -12,9 +12,12 @@ It also lists which of IPOPT's optional linear solvers can be loaded on this mac
 fatrop needs the NLP in stage order (x_k, then the interval's collocation states and rates;
 per interval the continuity rows ``x_{k+1} - F(x_k, u_k)``, then the defects and path rows).
 The permutation below is only a benchmark: fatrop cannot take the periodic boundary
-condition of a closed circuit (it couples the first and the last stage), and CasADi's fatrop
-interface does not accept initial multipliers, so the primal-dual warm starts of the mesh
-sequence (docs/ocp.md) are not available with it.
+condition of a closed circuit (it couples the first and the last stage; carrying a copy of
+x_0 along every stage and asking ``x_N = copy`` at the last made fatrop 1.1.8 stall inside its
+second iteration on the skid pan at 24 m, while the same problem without that last equality
+converged in 57 iterations), and CasADi's fatrop interface does not accept initial
+multipliers, so the primal-dual warm starts of the mesh sequence (docs/ocp.md) are not
+available with it.  On a closed track the script runs the IPOPT solvers only.
 
 Run: ``python benchmarks/solvers.py [--track bend_90] [--step 2] [--mode locked]
 [--max-iter N] [--spral]`` (prints figures; no assertions).  ``--max-iter`` caps every solver
@@ -78,7 +81,8 @@ def eval_time(stats: dict) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--track", default="bend_90", help="open track under tracks/ (no .yaml)")
+    ap.add_argument("--track", default="bend_90",
+                    help="track under tracks/ (no .yaml); fatrop only on open tracks")
     ap.add_argument("--step", type=float, default=2.0, help="mesh step [m]")
     ap.add_argument("--mode", default="locked", choices=["open", "locked", "optimal"])
     ap.add_argument("--max-iter", type=int, default=3000)
@@ -140,6 +144,10 @@ def main() -> None:
             ok = False
         avail.append(f"{name} {'yes' if ok else 'no'}")
     print("  IPOPT linear solvers loadable here: " + ", ".join(avail))
+    if prob.closed:
+        print("  fatrop: not run (closed track: periodic boundary condition)")
+        print(f"  peak RSS {peak_rss_mib():.0f} MiB")
+        return
     var, row, eq = stage_order(prob)
     inv = np.empty_like(var)
     inv[var] = np.arange(var.size)
