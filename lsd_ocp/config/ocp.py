@@ -55,8 +55,8 @@ class IpoptSettings(StrictModel):
     )
     hsllib: str | None = Field(
         None,
-        description="path of the HSL library (libhsl.so / libcoinhsl.so) that IPOPT loads for "
-        "the ma* linear solvers; default: IPOPT's search of the library path",
+        description="absolute path of the HSL library (libhsl.so / libcoinhsl.so) that IPOPT "
+        "loads for the ma* linear solvers; default: IPOPT's search of the library path",
     )
     print_level: int = Field(0, ge=0, le=12, description="IPOPT print level")
     print_timing_statistics: bool = Field(False, description="IPOPT timing table at the end")
