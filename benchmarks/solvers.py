@@ -35,11 +35,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 from _util import ROOT, peak_rss_mib
 
-#: IPOPT linear solvers that need a library outside CasADi's wheel (HSL; IPOPT loads it at
-#: run time).  Pardiso is left out: CasADi's IPOPT has no MKL Pardiso, and probing the
-#: pardiso-project loader after a large solve crashed this process.
-OPTIONAL_LINEAR_SOLVERS = ("ma27", "ma57", "ma86", "ma97")
-
 
 def stage_order(prob) -> tuple[np.ndarray, np.ndarray, list[bool]]:
     """Permutations that put ``prob``'s variables and constraints in fatrop's stage order.
@@ -96,7 +91,12 @@ def main() -> None:
     from lsd_ocp.jobs.lap_transient import _models
     from lsd_ocp.ocp.guess import guess_from_profile, qss_profile
     from lsd_ocp.ocp.problem import build_problem, mesh
-    from lsd_ocp.ocp.solve import limit_blas_threads, solve
+    from lsd_ocp.ocp.solve import (
+        HSL_SOLVERS,
+        limit_blas_threads,
+        linear_solver_available,
+        solve,
+    )
 
     cfg, _ = load_lap_config(ROOT / "tracks" / f"{args.track}.yaml")
     track = cfg.source.build(cfg.name)
@@ -131,18 +131,8 @@ def main() -> None:
                eval_time(out.stats), out.f, out.v, ref)
         ref = out.v if ref is None else ref
 
-    x = ca.MX.sym("x", 2)
-    probe = {"x": x, "f": ca.sumsqr(x - 1), "g": x[0] + x[1]}
-    avail = []
-    for name in OPTIONAL_LINEAR_SOLVERS:
-        try:
-            S = ca.nlpsol("probe", "ipopt", probe, {"print_time": False, "ipopt": {
-                "linear_solver": name, "print_level": 0, "sb": "yes"}})
-            S(x0=0, lbg=0, ubg=1)
-            ok = S.stats()["return_status"] != "Invalid_Option"
-        except RuntimeError:
-            ok = False
-        avail.append(f"{name} {'yes' if ok else 'no'}")
+    avail = [f"{name} {'yes' if linear_solver_available(name) else 'no'}"
+             for name in HSL_SOLVERS]
     print("  IPOPT linear solvers loadable here: " + ", ".join(avail))
     if prob.closed:
         print("  fatrop: not run (closed track: periodic boundary condition)")

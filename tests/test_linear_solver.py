@@ -19,8 +19,11 @@ def test_bundled_linear_solvers_load_and_solve():
 
 
 def test_hsl_solver_from_a_missing_library_is_not_available():
-    assert not linear_solver_available("ma57", "/nonexistent/libhsl.so")
-    assert not linear_solver_available("ma27", "/nonexistent/libhsl.so")
+    # ma97 is the case where IPOPT, with no library, crashes the process that asked for it
+    # (the probe runs in a child process): reaching the last assert is part of the test
+    for name in ("ma27", "ma57", "ma97"):
+        assert not linear_solver_available(name, "/nonexistent/libhsl.so")
+    assert linear_solver_available("mumps")
 
 
 def test_lap_rejects_an_hsl_solver_it_cannot_load(tmp_path):

@@ -99,27 +99,49 @@ def limit_blas_threads() -> bool:
     return False
 
 
+#: Child-process probe of a linear solver: solves min |x - 1|^2 s.t. 0 <= x1 + x2 <= 1 (the
+#: solution is x = (0.5, 0.5)) and prints the status and x before leaving without cleanup.
+_PROBE = """
+import os, sys
+import casadi as ca
+name, lib = sys.argv[1], sys.argv[2]
+x = ca.MX.sym("x", 2)
+opts = {"linear_solver": name, "print_level": 0, "sb": "yes"}
+if lib:
+    opts["hsllib"] = lib
+try:
+    S = ca.nlpsol("probe", "ipopt", {"x": x, "f": ca.sumsqr(x - 1), "g": x[0] + x[1]},
+                  {"print_time": False, "ipopt": opts})
+    r = S(x0=0, lbg=0, ubg=1)
+    print(S.stats()["return_status"], *[float(v) for v in r["x"].full().ravel()], flush=True)
+except RuntimeError:
+    print("error", flush=True)
+os._exit(0)
+"""
+
+
 @functools.cache
 def linear_solver_available(name: str, hsllib: str | None = None) -> bool:
-    """True when IPOPT loads and runs the linear solver ``name`` here.
+    """True when IPOPT loads the linear solver ``name`` here and solves a small QP with it.
 
-    Solves a two-variable QP with it (a few milliseconds).  MUMPS and SPRAL ship with
-    CasADi; the HSL solvers are loaded at run time from ``hsllib`` (or IPOPT's default
-    ``libhsl.so`` on the library path), and IPOPT answers ``Invalid_Option`` without it.
+    MUMPS and SPRAL ship with CasADi; the HSL solvers are loaded at run time from ``hsllib``
+    (or IPOPT's default ``libhsl.so`` on the library path), and IPOPT answers
+    ``Invalid_Option`` without it.  The probe runs in a child process (about a second, once
+    per solver and library): with no HSL library, CasADi 3.7's IPOPT crashes this process
+    while releasing a solver that asked for ``ma97``.
     """
-    x = ca.MX.sym("x", 2)
-    opts: dict[str, Any] = {"linear_solver": name, "print_level": 0, "sb": "yes"}
-    if hsllib:
-        opts["hsllib"] = hsllib
+    import subprocess
+    import sys
+
     try:
-        probe = ca.nlpsol("lsd_ocp_linear_solver_probe", "ipopt",
-                          {"x": x, "f": ca.sumsqr(x - 1.0), "g": x[0] + x[1]},
-                          {"print_time": False, "ipopt": opts})
-        sol = probe(x0=0.0, lbg=0.0, ubg=1.0)
-    except RuntimeError:
+        run = subprocess.run([sys.executable, "-c", _PROBE, name, hsllib or ""],
+                             capture_output=True, text=True, timeout=120, check=False)
+    except (OSError, subprocess.TimeoutExpired):
         return False
-    ok = probe.stats().get("return_status") == "Solve_Succeeded"
-    return ok and bool(np.allclose(np.asarray(sol["x"]).ravel(), 0.5, atol=1e-6))
+    words = run.stdout.split()
+    if len(words) != 3 or words[0] != "Solve_Succeeded":
+        return False
+    return bool(np.allclose([float(words[1]), float(words[2])], 0.5, atol=1e-6))
 
 
 def check_linear_solver(ipopt: Any) -> None:
