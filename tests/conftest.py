@@ -11,7 +11,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
-SHARED = ROOT.parent / "shared"
+TEST_DATA = ROOT / "tests" / "data"
 
 
 @pytest.fixture

@@ -2,7 +2,7 @@
 
 Reference values come from closed forms of the Magic Formula (the peak D is reached at
 B x = tan(pi / (2 C)) when E = 0; the slope at the origin is B C D = K), from the coefficients
-of the real PAC2002 files in /work/shared/data/tyres (Project Chrono, BSD-3), or from the thesis
+of the real PAC2002 files in tests/data/tyres (Project Chrono, BSD-3), or from the thesis
 (App. F behaviours, Sec 5.2 grip level).  Nothing here is a number produced by the code itself.
 """
 
@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import yaml
-from conftest import CONFIGS, SHARED
+from conftest import CONFIGS, TEST_DATA
 from pydantic import TypeAdapter, ValidationError
 from scipy.optimize import brentq
 
@@ -30,7 +30,7 @@ from lsd_ocp.models.tir import (
     write_tir,
 )
 
-TIR_FILES = sorted((SHARED / "data" / "tyres").glob("*.tir"))
+TIR_FILES = sorted((TEST_DATA / "tyres").glob("*.tir"))
 SAMPLE = CONFIGS / "tyres" / "sample.tir"
 ADAPTER = TypeAdapter(TyreConfig)
 
