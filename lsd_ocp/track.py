@@ -50,9 +50,12 @@ __all__ = [
     "CLOSURE_TOLERANCE_ANGLE",
     "CSV_SMOOTHING",
     "DEFAULT_STEP",
+    "LENGTH_RANGE",
     "LOGGED_ATTENUATION_DB",
     "LOGGED_FILTER_ORDER",
     "LOGGED_STOPBAND_WAVELENGTH",
+    "MAX_COORDINATE",
+    "MAX_HALF_WIDTH",
     "MIN_POINTS",
     "TUMFTM_HEADER",
     "Segment",
@@ -98,10 +101,33 @@ CASADI_PAD_OPEN = 100.0
 _LOGGED_MAX_GAP_FRACTION = 0.05
 #: ... and its total turning may miss a multiple of 2 pi by at most this angle, rad.
 _LOGGED_MAX_TURN_ERROR = math.radians(30.0)
+#: Largest |x| or |y| of a centreline point, m: a road lies within 100 km of its origin (a
+#: file in mm puts a 4 km circuit at 1e6 "m").
+MAX_COORDINATE = 1.0e5
+#: Shortest and longest centreline (lap) of a file-based track, m (Nordschleife: 20.8 km).
+LENGTH_RANGE = (50.0, 1.0e5)
+#: Largest distance from the centreline to an edge, m.
+MAX_HALF_WIDTH = 100.0
+#: A closed CSV loop's last point may lie at most this many median point spacings ...
+CLOSED_GAP_SPACINGS = 4.0
+#: ... or one mean track width (at its two ends), whichever is larger, from its first point.
+#: (The racetrack-database circuits close within one spacing: 5 m apart, 5 m end gap.)
+#: Largest ratio of one point spacing to the median spacing (rows out of order or missing).
+MAX_SPACING_RATIO = 50.0
+#: Most samples of the output grid (length / step).
+MAX_SAMPLES = 1_000_000
 
 
 class TrackError(InputError, ValueError):
-    """A track input (file, segment list or logged data) is invalid; the message says why."""
+    """A track input (file, segment list or logged data) is invalid; the message says why.
+
+    ``key`` names the key of the track source that holds the problem (``closed``, ``step``,
+    ``smoothing``, ...), or is ``None`` when it lies in the data (the file or the segments).
+    """
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
 
 
 def _where(source: str | Path) -> str:
@@ -399,6 +425,36 @@ class Track:
 # ---------------------------------------------------------------------------------------------
 
 
+def _check_step(length: float, step: float, where: str) -> None:
+    """The output grid ``length / step`` must hold 2 .. MAX_SAMPLES cells."""
+    if not (math.isfinite(step) and step > 0):
+        raise TrackError(f"{where}: step must be a finite number > 0 m, got {step}", key="step")
+    cells = length / step
+    if cells > MAX_SAMPLES:
+        raise TrackError(
+            f"{where}: step {step:g} m gives {cells:.3g} grid cells on a {length:.6g} m line; "
+            f"at most {MAX_SAMPLES:,} (use a step of at least {length / MAX_SAMPLES:.3g} m)",
+            key="step",
+        )
+    if cells < 2:
+        raise TrackError(
+            f"{where}: step {step:g} m is longer than half the line ({length:.6g} m); use a "
+            "step of a few metres",
+            key="step",
+        )
+
+
+def _check_length(length: float, where: str, what: str = "centreline") -> None:
+    """A file-based line must be LENGTH_RANGE long; outside it the unit is likely wrong."""
+    lo, hi = LENGTH_RANGE
+    if not (lo <= length <= hi):
+        hint = "mm or ft instead of m?" if length > hi else "km instead of m?"
+        raise TrackError(
+            f"{where}: the {what} is {length / 1e3:.6g} km long; a road is "
+            f"{lo:g} m .. {hi / 1e3:g} km: the unit looks wrong ({hint})"
+        )
+
+
 def _uniform_grid(length: float, step: float) -> np.ndarray:
     nseg = max(1, round(length / step))
     return np.linspace(0.0, length, nseg + 1)
@@ -517,8 +573,12 @@ def _widths(
     out = []
     for key, w in (("width_left", width_left), ("width_right", width_right)):
         arr = np.broadcast_to(np.asarray(w, dtype=float), (n,)).copy()
-        if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-            raise TrackError(f"{where}: {key} must be a positive number of metres, got {w}")
+        if not np.all(np.isfinite(arr)) or np.any(arr <= 0) or np.any(arr > MAX_HALF_WIDTH):
+            raise TrackError(
+                f"{where}: {key} must be a positive number of metres up to "
+                f"{MAX_HALF_WIDTH:g}, got {w}",
+                key=key,
+            )
         out.append(arr)
     return out[0], out[1]
 
@@ -594,7 +654,8 @@ def track_from_curvature(
             raise TrackError(
                 f"{where}: the loop does not close: its total turning is "
                 f"{math.degrees(turning):.1f} deg, {math.degrees(abs(err)):.1f} deg from a "
-                f"multiple of 360 deg (tolerance {math.degrees(max_turn_error):.2f} deg)"
+                f"multiple of 360 deg (tolerance {math.degrees(max_turn_error):.2f} deg)",
+                key="closed",
             )
         if turns != 0:
             kappa *= 2 * math.pi * turns / turning
@@ -605,7 +666,8 @@ def track_from_curvature(
         if max_gap is not None and gap > max_gap:
             raise TrackError(
                 f"{where}: the loop does not close: its end is {gap:.2f} m from its start "
-                f"(tolerance {max_gap:g} m)"
+                f"(tolerance {max_gap:g} m)",
+                key="closed",
             )
         x, y = _close_xy(s, x, y)
     wl, wr = _widths(s.size, width_left, width_right, where)
@@ -765,6 +827,7 @@ def track_from_segments(
             f"({lengths[i]:g} m); use at most the shortest segment length"
         )
     total = float(lengths.sum())
+    _check_step(total, step, name)
 
     # Exact geometry at the joints (closed-form arcs), for the closure check.
     def advance(x: float, y: float, psi: float, length: float, k: float) -> tuple:
@@ -923,7 +986,7 @@ def read_tumftm_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarra
     try:
         lines = path.read_text(encoding="utf-8").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
-        raise TrackError(f"{where}: cannot read the file: {exc}") from None
+        raise TrackError(f"{where}: cannot read the file as UTF-8 text: {exc}") from None
     if not lines or lines[0].replace(" ", "").lower() != TUMFTM_HEADER.replace(" ", ""):
         got = lines[0][:80] if lines else "an empty file"
         raise TrackError(
@@ -951,6 +1014,18 @@ def read_tumftm_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarra
             raise TrackError(
                 f"{where}: line {lineno}: track widths must be > 0, got right {vals[2]:g} m, "
                 f"left {vals[3]:g} m"
+            )
+        if max(abs(vals[0]), abs(vals[1])) > MAX_COORDINATE:
+            raise TrackError(
+                f"{where}: line {lineno}: point ({vals[0]:.6g}, {vals[1]:.6g}) lies more than "
+                f"{MAX_COORDINATE / 1e3:g} km from the origin; the columns are in m: the unit "
+                "looks wrong (mm or ft instead of m?)"
+            )
+        if max(vals[2], vals[3]) > MAX_HALF_WIDTH:
+            raise TrackError(
+                f"{where}: line {lineno}: track widths must be at most {MAX_HALF_WIDTH:g} m "
+                f"from the centreline, got right {vals[2]:g} m, left {vals[3]:g} m: the unit "
+                "looks wrong (mm instead of m?)"
             )
         rows.append(vals)
     if len(rows) < MIN_POINTS:
@@ -1029,10 +1104,24 @@ def track_from_centreline(
         if np.any(arr <= 0):
             i = int(np.argmax(arr <= 0))
             raise TrackError(f"{where}: point {i}: {key} must be > 0, got {arr[i]:g} m")
+        if np.any(arr > MAX_HALF_WIDTH):
+            i = int(np.argmax(arr > MAX_HALF_WIDTH))
+            raise TrackError(
+                f"{where}: point {i}: {key} must be at most {MAX_HALF_WIDTH:g} m, got "
+                f"{arr[i]:g} m: the unit looks wrong (mm instead of m?)"
+            )
+    far = np.maximum(np.abs(x), np.abs(y)) > MAX_COORDINATE
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise TrackError(
+            f"{where}: point {i} ({x[i]:.6g}, {y[i]:.6g}) lies more than "
+            f"{MAX_COORDINATE / 1e3:g} km from the origin: the unit looks wrong (mm or ft "
+            "instead of m?)"
+        )
     if not (smoothing >= 0 and math.isfinite(smoothing)):
-        raise TrackError(f"{where}: smoothing must be >= 0 m, got {smoothing}")
+        raise TrackError(f"{where}: smoothing must be >= 0 m, got {smoothing}", key="smoothing")
     if not step > 0:
-        raise TrackError(f"{where}: step must be > 0, got {step}")
+        raise TrackError(f"{where}: step must be > 0, got {step}", key="step")
     if x.size < MIN_POINTS:
         raise TrackError(
             f"{where}: too few centreline points: {x.size} (at least {MIN_POINTS} needed)"
@@ -1044,7 +1133,34 @@ def track_from_centreline(
         chord = chord[:-1]
     if np.any(chord <= 1e-9 * scale):
         i = int(np.argmax(chord <= 1e-9 * scale))
-        raise TrackError(f"{where}: points {i} and {i + 1} coincide")
+        raise TrackError(f"{where}: points {i} and {i + 1} coincide (a repeated row?)")
+    if x.size < MIN_POINTS:
+        raise TrackError(
+            f"{where}: too few centreline points: {x.size} (at least {MIN_POINTS} needed)"
+        )
+    median = float(np.median(chord))
+    if chord.max() > MAX_SPACING_RATIO * median:
+        i = int(np.argmax(chord))
+        raise TrackError(
+            f"{where}: points {i} and {i + 1} are {chord[i]:.1f} m apart, "
+            f"{chord[i] / median:.0f} times the median spacing {median:.3g} m: rows out of "
+            "order or missing?"
+        )
+    if closed:
+        gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
+        width = 0.5 * float(wr[0] + wl[0] + wr[-1] + wl[-1])
+        allowed = max(CLOSED_GAP_SPACINGS * median, width)
+        if gap > allowed:
+            raise TrackError(
+                f"{where}: closed: true, but the last point is {gap:.1f} m from the first (at "
+                f"most {allowed:.1f} m is bridged: {CLOSED_GAP_SPACINGS:g} median point "
+                f"spacings or one track width); an open line needs closed: false, a circuit "
+                "its missing rows",
+                key="closed",
+            )
+        _check_length(scale + gap, where, "lap")
+    else:
+        _check_length(scale, where)
     if closed:
         xc, yc = np.r_[x, x[0]], np.r_[y, y[0]]
         chord = np.hypot(np.diff(xc), np.diff(yc))
@@ -1084,8 +1200,15 @@ def track_from_centreline(
     sf = np.r_[0.0, np.cumsum((speed_q * gw[None, :]).sum(axis=1) * half)]
     length = float(sf[-1])
     speed_f = np.hypot(dbx(uf), dby(uf))
+    if not (np.all(np.isfinite(speed_f)) and math.isfinite(length)):
+        raise TrackError(
+            f"{where}: the smoothed centreline is not finite; reduce smoothing", key="smoothing"
+        )
     if np.any(speed_f <= 1e-6):
-        raise TrackError(f"{where}: the smoothed centreline has a cusp; reduce smoothing")
+        raise TrackError(
+            f"{where}: the smoothed centreline has a cusp; reduce smoothing", key="smoothing"
+        )
+    _check_step(length, step, where)
 
     s = _uniform_grid(length, step)
     # invert s(u) by cubic Hermite interpolation with du/ds = 1/|r'|
@@ -1223,9 +1346,13 @@ def read_logged_csv(path: str | Path) -> dict[str, np.ndarray]:
     where = _where(path)
     if not path.is_file():
         raise TrackError(f"{where}: file not found")
+    try:
+        text_lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TrackError(f"{where}: cannot read the file as UTF-8 text: {exc}") from None
     lines = [
         (no, ln.strip())
-        for no, ln in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1)
+        for no, ln in enumerate(text_lines, start=1)
         if ln.strip() and not ln.lstrip().startswith("#")
     ]
     if not lines:
@@ -1341,12 +1468,16 @@ def track_from_logged(
     if ay_positive not in ("right", "left"):
         raise TrackError(f"{where}: ay_positive must be 'right' or 'left', got {ay_positive!r}")
     if not step > 0:
-        raise TrackError(f"{where}: step must be > 0, got {step}")
+        raise TrackError(f"{where}: step must be > 0, got {step}", key="step")
     if time is not None:
         d = np.r_[0.0, np.cumsum(0.5 * (U[1:] + U[:-1]) * np.diff(ind))]
     else:
         d = ind - ind[0]
     total = float(d[-1])
+    if not math.isfinite(total):
+        raise TrackError(f"{where}: the logged distance is not finite")
+    _check_length(total, where, "logged line")
+    _check_step(total, step, where)
     h = float(np.median(np.diff(d)))
     nfine = max(MIN_POINTS, round(total / h))
     sf = np.linspace(0.0, total, nfine + 1)
