@@ -359,15 +359,23 @@ def fit_passive(results_file: Path, output: Path | None, verify: bool) -> None:
 
 
 def verify_failures(v: dict | None) -> list[str]:
-    """Names of the ``--verify`` runs that did not converge (or gave no value)."""
-    import math
+    """Names of the ``--verify`` runs that did not converge (or gave no value).
+
+    ``v`` is ``FitJob.verify``: ``runs`` (name -> ``{"converged": ...}``) and each run's value,
+    one lap time for a lap source or one area per speed (a list) for a GG source; a run fails
+    when its entry says so or when any of its values is not finite.
+    """
+    import numpy as np
 
     if not v:
         return []
     runs = v.get("runs", {})
     bad = [n for n, r in runs.items() if not r.get("converged", True)]
-    bad += [n for n in ("passive", "open", "locked")
-            if n not in runs and n in v and not math.isfinite(float(v[n]))]
+    for n in ("passive", "open", "locked"):
+        if n in v and n not in bad:
+            values = np.asarray(v[n], dtype=float)
+            if values.size == 0 or not np.isfinite(values).all():
+                bad.append(n)
     return bad
 
 

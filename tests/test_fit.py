@@ -323,6 +323,22 @@ def test_verify_orders_passive_between_optimal_and_the_worse_of_open_and_locked(
         assert v["passive"][k] >= min(v["open"][k], v["locked"][k]) * 0.995
 
 
+def test_verify_of_a_gg_source_reports_runs_like_a_lap_source(gg_active_fit):
+    # Issue 21: a GG source's verify holds one area per speed; the CLI's failure check used to
+    # call float() on those lists (TypeError after the table had printed).  Every re-run now
+    # has a 'runs' entry, and the check reads both shapes.
+    from lsd_ocp.cli import verify_failures
+
+    v = gg_active_fit.verify
+    assert set(v["runs"]) == {"passive", "open", "locked"}
+    for name, run in v["runs"].items():
+        assert len(v[name]) == len(v["speeds"])
+        assert run["converged"] == (run["n_failed"] == 0 and np.isfinite(v[name]).all())
+    assert verify_failures(v) == [n for n, r in v["runs"].items() if not r["converged"]]
+    broken = {**v, "runs": {}, "open": [v["open"][0], float("nan")]}
+    assert verify_failures(broken) == ["open"]
+
+
 def test_fit_to_active_gg_writes_yaml_that_check_accepts(gg_active_fit):
     yaml_path = gg_active_fit.files[0]
     res = CliRunner().invoke(main, ["check", str(yaml_path)])

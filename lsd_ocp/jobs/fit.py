@@ -410,16 +410,30 @@ def _verify(cloud: Cloud, fitted_yaml: Path) -> dict[str, Any]:
 
 
 def _verify_gg(cloud: Cloud, cfg: Path, diffs: dict[str, Path]) -> dict[str, Any]:
+    """GG re-runs at the source's speeds; the values are areas per speed (lists).
+
+    ``runs`` carries one entry per re-run, as :func:`_verify_lap` does: ``converged`` (every
+    envelope point converged and every area finite; unconverged points are left out of an
+    area, so it is then not comparable), ``status`` and ``n_failed`` (points), ``wall_time``.
+    """
     from lsd_ocp.jobs import gg as gg_job
     from lsd_ocp.jobs.common import load_car
 
     rf = results.read(cloud.source)
     speeds = [float(s) for s in cloud.bin_speeds]
     out: dict[str, Any] = {"metric": "gg_area", "units": "m^2/s^4", "speeds": speeds,
-                           "optimal": [float(a) for a in rf.groups["envelope"]["area"].data]}
+                           "optimal": [float(a) for a in rf.groups["envelope"]["area"].data],
+                           "runs": {}}
     for name, path in diffs.items():
+        t0 = time.perf_counter()
         res = gg_job.compute(load_car(cfg, path), speeds)
         out[name] = [float(e.area) for e in res.envelopes]
+        n_points = sum(int(e.converged.size) for e in res.envelopes)
+        n_failed = int(res.n_failed)
+        out["runs"][name] = {
+            "converged": n_failed == 0 and all(math.isfinite(a) for a in out[name]),
+            "status": f"{n_points - n_failed}/{n_points} points converged",
+            "n_failed": n_failed, "wall_time": time.perf_counter() - t0}
     opt = np.array(out["optimal"])
     pas = np.array(out["passive"])
     best = np.maximum(out["open"], out["locked"])
@@ -491,6 +505,9 @@ def _fmt_verify(v: dict[str, Any]) -> str:
             lines.append(f"{sp:>8g}" + "".join(f"{v[n][k]:>10.2f}" for n in (
                 "optimal", "passive", "open", "locked")) +
                 f"{v['lost_vs_optimal'][k]:>10.3f}{v['vs_best_open_locked'][k]:>10.3f}")
+        for n, run in v.get("runs", {}).items():
+            lines.append(f"  {n}: {run['status']}, {run['wall_time']:.1f} s"
+                         + ("" if run["converged"] else " (FAILED: areas not comparable)"))
     else:
         lines.append("lap time [s]: " + ", ".join(
             f"{n} {v[n]:.4f}" for n in ("optimal", "passive", "open", "locked")))
