@@ -16,6 +16,11 @@
   point, docs/fit.md).
 
 ``T_lock`` is the full difference |T_left - T_right| throughout (docs/differential.md).
+
+A source that cannot be fitted is an :class:`~lsd_ocp.errors.InputError` naming the file and
+the dataset or attribute: a missing or misshapen dataset, a missing or corrupt ``config_yaml``
+(the driven axle is read from it, never assumed), or no locking torque at all (an open
+differential's result).
 """
 
 from __future__ import annotations
@@ -41,6 +46,8 @@ MIN_POINTS = 12
 MIN_POINTS_PER_SIDE = 3
 #: Largest share of unconverged GG points accepted before the run counts as unconverged.
 MAX_FAILED_FRACTION = 0.5
+#: A cloud whose locking torques all lie below this has nothing to fit [Nm].
+MIN_LOCKING_TORQUE = 1.0
 
 T_LOCK_CONVENTION = ("T_lock = |T_left - T_right| (full difference, thesis Ch. 3 and "
                      "docs/differential.md); Sec 5.7.1 and Ch. 7 plot half of it")
@@ -104,27 +111,69 @@ class Cloud:
                      self.source, self.group_attrs, self.n_start)
 
 
-def _config(attrs: dict[str, Any]) -> dict[str, Any]:
+def _config(attrs: dict[str, Any], path: Path) -> dict[str, Any]:
+    """The source's config (root attribute ``config_yaml``), which must be a YAML mapping."""
     text = attrs.get("config_yaml")
+    if text is None:
+        raise InputError(
+            f"{path}: root attribute config_yaml is missing: the source's config (and so its "
+            "driven axle) is unknown; re-run the source job to get a complete result file")
     if not isinstance(text, str) or not text.strip():
-        return {}
+        raise InputError(f"{path}: root attribute config_yaml: expected the source's config as "
+                         "YAML text, got an empty value")
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        return {}
-    return data if isinstance(data, dict) else {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" (line {mark.line + 1})" if mark is not None else ""
+        raise InputError(f"{path}: root attribute config_yaml: not valid YAML{at}; the file "
+                         "is damaged, re-run the source job") from None
+    except Exception:
+        raise InputError(f"{path}: root attribute config_yaml: not valid YAML; the file is "
+                         "damaged, re-run the source job") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: root attribute config_yaml: expected a YAML mapping (the "
+                         f"source's config), got {type(data).__name__}")
+    return data
 
 
-def _car_section(kind: str, cfg: dict[str, Any]) -> dict[str, Any]:
-    if kind == "lap" and isinstance(cfg.get("vehicle"), dict):
-        return cfg["vehicle"]
+def _car_section(kind: str, cfg: dict[str, Any], path: Path) -> dict[str, Any]:
+    if kind == "lap":
+        car = cfg.get("vehicle")
+        if not isinstance(car, dict):
+            raise InputError(f"{path}: root attribute config_yaml: key 'vehicle' is missing or "
+                             "not a mapping (a lap result stores its track file with the car)")
+        return car
     return cfg
 
 
-def _layout(car: dict[str, Any]) -> str:
+def _layout(car: dict[str, Any], path: Path) -> str:
+    """The driven axle of a stored car config (the schema's default 'rwd' if not stated)."""
     dt = car.get("drivetrain")
-    layout = dt.get("layout", "rwd") if isinstance(dt, dict) else "rwd"
+    if not isinstance(dt, dict):
+        raise InputError(f"{path}: root attribute config_yaml: key 'drivetrain' is missing or "
+                         "not a mapping, so the driven axle is unknown")
+    layout = dt.get("layout", "rwd")
+    if layout not in ("rwd", "fwd"):
+        raise InputError(f"{path}: root attribute config_yaml: drivetrain.layout: expected "
+                         f"'rwd' or 'fwd', got {layout!r}")
     return str(layout)
+
+
+def _array(group: dict[str, results.Var], name: str, where: str, path: Path,
+           shape: tuple[int | None, ...] | None = None) -> np.ndarray:
+    """Dataset ``where/name`` as a float array of ``shape`` (None: any length there)."""
+    data = np.asarray(group[name].data)
+    if data.dtype.kind not in "biuf":
+        raise InputError(f"{path}: dataset {where}/{name}: expected numbers, got "
+                         f"{data.dtype} data")
+    if shape is not None and (data.ndim != len(shape) or any(
+            want is not None and got != want for got, want in zip(data.shape, shape,
+                                                                  strict=True))):
+        want = "(" + ", ".join("n" if w is None else str(w) for w in shape) + ")"
+        raise InputError(f"{path}: dataset {where}/{name}: shape {data.shape}, expected "
+                         f"{want}")
+    return data.astype(float)
 
 
 def first_error(exc: ValidationError) -> str:
@@ -161,7 +210,9 @@ def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
         raise InputError(f"{path}: file not found")
     try:
         rf = results.read(path)
-    except OSError as exc:
+    except InputError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
         raise InputError(f"{path}: not an lsd-ocp result file (HDF5): {exc}") from None
     if rf.kind == "gg":
         cloud = _from_gg(rf, path)
@@ -171,6 +222,14 @@ def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
         raise InputError(
             f"{path}: a {rf.kind or 'unknown'!r} result cannot be fitted; give the result of "
             "'lsd-ocp gg' (an active-LSD envelope) or 'lsd-ocp lap --method transient'")
+    if cloud.n and float(np.max(cloud.T_lock)) < MIN_LOCKING_TORQUE:
+        diff = rf.attrs.get("differential", "")
+        raise InputError(
+            f"{path}: the source has no locking torque to fit: |T_bias| < "
+            f"{MIN_LOCKING_TORQUE:g} Nm at all {cloud.n} points"
+            f"{f' (its differential is {diff!r})' if diff else ''}; fit the result of an "
+            "active or optimal differential (gg --diff configs/diffs/active.yaml, or lap "
+            "--method transient --diff optimal)")
     check_points(cloud, str(path), min_points)
     return cloud
 
@@ -186,18 +245,26 @@ def _from_gg(rf: results.ResultFile, path: Path) -> Cloud:
     env = rf.groups.get("envelope", {})
     _need(pts, ("T_in", "T_bias", "omega"), path, "the gg file's group 'points'")
     _need(env, ("converged",), path, "the gg file's group 'envelope'")
-    speeds = np.asarray(rf.groups.get("/", {}).get("speeds", pts.get("speeds")).data, float)
-    conv = np.asarray(env["converged"].data, bool)
+    root = rf.groups.get("/", {})
+    if "speeds" in root:
+        speeds = _array(root, "speeds", "", path, (None,))
+    elif "speeds" in pts:
+        speeds = _array(pts, "speeds", "points", path, (None,))
+    else:
+        raise InputError(f"{path}: the gg file lacks the dataset speeds (at the root or in "
+                         "group 'points')")
+    T_in = _array(pts, "T_in", "points", path, (speeds.size, None))
+    shape = T_in.shape
+    T_lock = np.abs(_array(pts, "T_bias", "points", path, shape))
+    omega = _array(pts, "omega", "points", path, (*shape, 4))
+    conv = _array(env, "converged", "envelope", path, shape).astype(bool)
     if conv.size == 0 or (~conv).mean() > MAX_FAILED_FRACTION:
         raise InputError(
             f"{path}: the source run did not converge ({int((~conv).sum())} of {conv.size} "
             "envelope points failed); re-run 'lsd-ocp gg' before fitting")
-    car = _car_section("gg", _config(rf.attrs))
-    i, j = (2, 3) if _layout(car) == "rwd" else (0, 1)
-    omega = np.asarray(pts["omega"].data, float)
+    car = _car_section("gg", _config(rf.attrs, path), path)
+    i, j = (2, 3) if _layout(car, path) == "rwd" else (0, 1)
     dw = omega[..., i] - omega[..., j]
-    T_in = np.asarray(pts["T_in"].data, float)
-    T_lock = np.abs(np.asarray(pts["T_bias"].data, float))
     sp = np.broadcast_to(speeds[:, None], T_in.shape)
     b = np.broadcast_to(np.arange(speeds.size)[:, None], T_in.shape)
     ok = conv & np.isfinite(T_in) & np.isfinite(T_lock)
@@ -241,14 +308,16 @@ def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
         raise InputError(
             f"{path}: the source run did not converge (IPOPT: "
             f"{attrs.get('ipopt_status', 'unknown')}); re-run the lap before fitting")
-    car = _car_section("lap", _config(rf.attrs))
+    car = _car_section("lap", _config(rf.attrs, path), path)
     k_drive, k_brake = _torque_split(car, path)
-    gamma = np.asarray(lap["gamma_t"].data, float).ravel()
+    gamma = _array(lap, "gamma_t", "lap", path, (None,))
+    n = gamma.size
     # the driven axle's share, exactly as the passive OCP mode feeds the diff (ocp/problem.py)
-    T_in = np.asarray(driven_axle_torque(gamma, k_drive, k_brake, _layout(car)), float).ravel()
-    T_lock = np.abs(np.asarray(lap["T_bias"].data, float)).ravel()
-    dw = np.asarray(lap["dw"].data, float).ravel()
-    speed = np.asarray(lap["speed"].data, float).ravel()
+    T_in = np.asarray(driven_axle_torque(gamma, k_drive, k_brake, _layout(car, path)),
+                      float).ravel()
+    T_lock = np.abs(_array(lap, "T_bias", "lap", path, (n,)))
+    dw = _array(lap, "dw", "lap", path, (n,))
+    speed = _array(lap, "speed", "lap", path, (n,))
     if not T_in.size == T_lock.size == dw.size == speed.size:
         raise InputError(f"{path}: the lap group's gamma_t, T_bias, dw and speed differ in "
                          "length")

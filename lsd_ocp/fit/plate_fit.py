@@ -97,6 +97,20 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "preload_gradient": (0.0, 0.5),
     "transition_gain": (0.1, 5.0),
 }
+#: The fitted ramp gradients stay at least this factor above the preload gradient (the plate
+#: schema requires nabla_r > nabla_pp on both sides, Eq 3.5); the ramp-angle bound of each face
+#: count follows from it.
+GRADIENT_MARGIN = 1.01
+#: Where each fit parameter lives in the differential schema: (model, field, SI -> schema unit).
+_SCHEMA_FIELDS = {
+    "ramp_angle_drive": ("PlateConfig", "ramp_angle_drive_deg", 180.0 / math.pi),
+    "ramp_angle_coast": ("PlateConfig", "ramp_angle_coast_deg", 180.0 / math.pi),
+    "preload_torque": ("PositivePreload", "torque", 1.0),
+    "negative_preload_drive": ("NegativePreload", "torque", 1.0),
+    "negative_preload_coast": ("NegativePreload", "torque", 1.0),
+    "preload_gradient": ("PlateConfig", "preload_gradient", 1.0),
+    "transition_gain": ("PlateConfig", "transition_gain", 1.0),
+}
 #: Relative cost difference below which two face counts are taken as indistinguishable.
 FACE_TIE_RTOL = 1e-4
 #: Smoothing width of the one-sided residual of locked points at d = T_cap - T_need = 0 [Nm]
@@ -428,6 +442,61 @@ def _angle_sensitivity(theta: float, mu_r: float) -> float:
     return 2.0 / max(abs(math.sin(a)), 1e-12)
 
 
+def _limits_of(obj: Any) -> tuple[float, float]:
+    """(lower, upper) limits stated by the metadata of a schema field or annotated type."""
+    import typing
+
+    lo, hi = -math.inf, math.inf
+    meta = list(getattr(obj, "metadata", None) or getattr(obj, "__metadata__", ()))
+    for m in meta:
+        for attr in ("ge", "gt", "lo"):
+            if getattr(m, attr, None) is not None:
+                lo = max(lo, float(getattr(m, attr)))
+        for attr in ("le", "lt", "hi"):
+            if getattr(m, attr, None) is not None:
+                hi = min(hi, float(getattr(m, attr)))
+    for arg in typing.get_args(getattr(obj, "annotation", obj)):
+        if arg is not type(None) and typing.get_args(arg):
+            a_lo, a_hi = _limits_of(arg)
+            lo, hi = max(lo, a_lo), min(hi, a_hi)
+    return lo, hi
+
+
+def schema_bounds(base: PlateParams | None = None) -> dict[str, tuple[float, float]]:
+    """The plate schema's ranges of the fit parameters (SI), strictly inside open limits.
+
+    The ramp angles also stay below the self-locking angle atan(1/mu_r) of ``base``'s ramp
+    friction (a bound of the schema that depends on another field).
+    """
+    from lsd_ocp.config import differential as schema
+
+    out = {}
+    for name, (model, fld, scale) in _SCHEMA_FIELDS.items():
+        lo, hi = _limits_of(getattr(schema, model).model_fields[fld])
+        lo, hi = lo / scale, hi / scale
+        pad = 1e-6 * (hi - lo) if math.isfinite(hi - lo) else 0.0
+        out[name] = (lo + pad, hi - pad)
+    if base is not None:
+        lock = math.atan(1.0 / float(base.ramp_friction)) - math.radians(0.01)
+        for name in ("ramp_angle_drive", "ramp_angle_coast"):
+            out[name] = (out[name][0], min(out[name][1], lock))
+    return out
+
+
+def _within_schema(bnd: dict[str, tuple[float, float]],
+                   base: PlateParams) -> dict[str, tuple[float, float]]:
+    """``bnd`` intersected with :func:`schema_bounds` (a bound outside the schema is clipped)."""
+    sch = schema_bounds(base)
+    out = {}
+    for name, (lo, hi) in bnd.items():
+        s_lo, s_hi = sch.get(name, (-math.inf, math.inf))
+        lo, hi = max(lo, s_lo), min(hi, s_hi)
+        if not lo < hi:
+            raise ValueError(f"fit bounds of {name} lie outside the plate schema's range")
+        out[name] = (lo, hi)
+    return out
+
+
 def _clip(name: str, v: float, bounds: dict[str, tuple[float, float]]) -> float:
     lo, hi = bounds[name]
     span = hi - lo
@@ -497,7 +566,7 @@ def fit_plate(
         raise ValueError(f"friction_faces must be positive even integers, got {friction_faces}")
     if not 0.0 <= locked_weight <= 1.0:
         raise ValueError(f"locked_weight must be in [0, 1], got {locked_weight}")
-    bnd = {**BOUNDS, **(bounds or {})}
+    bnd = _within_schema({**BOUNDS, **(bounds or {})}, base)
     names = list(FIT_PARAMETERS[:5])
     if fit_preload_gradient:
         names.append("preload_gradient")
@@ -522,8 +591,22 @@ def fit_plate(
     xs = np.array([1.0 if "angle" in n or n in ("preload_gradient", "transition_gain")
                    else 100.0 for n in names])
 
+    def face_bounds(faces: int) -> tuple[np.ndarray, np.ndarray]:
+        # the ramp gradient must exceed the preload gradient (schema): an angle bound per count
+        ubf = ub.copy()
+        if "preload_gradient" not in names:
+            a_max = _angle_for_gradient(GRADIENT_MARGIN * float(base.preload_gradient), faces,
+                                        base)
+            for k, n in enumerate(names):
+                if "angle" in n:
+                    ubf[k] = max(min(ubf[k], a_max), lb[k] + 1e-6)
+        return lb, ubf
+
     def solve(faces: int, x0: np.ndarray) -> Any:
         last: dict[str, Any] = {}
+        lbf, ubf = face_bounds(faces)
+        span = ubf - lbf
+        x0 = np.minimum(np.maximum(x0, lbf + 1e-3 * span), ubf - 1e-3 * span)
 
         def ev(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             if last.get("u") is None or not np.array_equal(last["u"], u):
@@ -532,7 +615,7 @@ def fit_plate(
             return last["r"], last["J"]
 
         return least_squares(lambda u: ev(u)[0], x0 / xs, jac=lambda u: ev(u)[1],
-                             bounds=(lb / xs, ub / xs), method="trf", x_scale=1.0,
+                             bounds=(lbf / xs, ubf / xs), method="trf", x_scale=1.0,
                              xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
 
     best_by_faces: dict[int, Any] = {}
