@@ -14,6 +14,8 @@ that holds the key), all problems of a file at once, as a :class:`~lsd_ocp.error
 
 from __future__ import annotations
 
+import functools
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,56 +69,261 @@ def _key_str(path: KeyPath) -> str:
     return out or "(top level)"
 
 
-def _node_to_data(node: yaml.Node, prefix: KeyPath, lines: dict[KeyPath, int]) -> Any:
-    """Convert a composed YAML node to Python data, recording the line of every key."""
-    lines[prefix] = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        out: dict[Any, Any] = {}
-        for key_node, value_node in node.value:
-            key = _scalar(key_node)
-            out[key] = _node_to_data(value_node, (*prefix, key), lines)
-            lines[(*prefix, key)] = key_node.start_mark.line + 1
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        return [_node_to_data(v, (*prefix, i), lines) for i, v in enumerate(node.value)]
-    return _scalar(node)
+#: Limits on what one read may contain (a config file is a few hundred nodes).
+MAX_BYTES = 10 * 1024 * 1024
+#: Deepest nesting of lists and mappings in one file.
+MAX_DEPTH = 64
+#: Most nodes in one load, counting every file read and every alias as fully expanded.
+MAX_NODES = 200_000
+#: Longest chain of files referencing files.
+MAX_EMBED_DEPTH = 16
+
+# Leading bytes of binary formats someone may pass by mistake, and their names.
+_MAGIC = (
+    (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+    (b"\x89HDF\r\n\x1a\n", "an HDF5 file (a result file?)"),
+    (b"%PDF-", "a PDF document"),
+    (b"PK\x03\x04", "a ZIP archive (or an Office document)"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+    (b"GIF8", "a GIF image"),
+    (b"\x7fELF", "an executable"),
+    (b"\x1f\x8b", "a gzip archive"),
+)
 
 
-def _scalar(node: yaml.Node) -> Any:
-    return yaml.SafeLoader(yaml.serialize(node)).get_single_data()
+def read_text(path: Path, *, what: str = "YAML", latin1: bool = False) -> str:
+    """The text of ``path``, refusing what is not a text file (one-line ConfigError).
 
-
-def read_yaml(path: Path) -> tuple[Any, dict[KeyPath, int]]:
-    """Parse one YAML file; returns its data and the line number of every key path."""
-    path = Path(path)
+    Binary formats, UTF-16/UTF-32 (with or without a byte-order mark), NUL bytes, files over
+    :data:`MAX_BYTES` and bytes that are not UTF-8 are errors naming the file (and the line of
+    the first bad byte).  A UTF-8 byte-order mark is dropped.  With ``latin1`` (``.tir`` files,
+    often written by Windows tools) non-UTF-8 bytes are read as Latin-1 instead.
+    """
+    name = _display(path)
     if not path.is_file():
-        raise ConfigError(f"{_display(path)}: file not found")
-    text = path.read_text(encoding="utf-8")
+        raise ConfigError(f"{name}: file not found")
     try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise ConfigError(
+                f"{name}: file too large ({size / 2**20:.1f} MiB; a {what} file may have at "
+                f"most {MAX_BYTES // 2**20} MiB)"
+            )
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
+    for magic, kind in _MAGIC:
+        if raw.startswith(magic):
+            raise ConfigError(f"{name}: this is {kind}, not a {what} file")
+    if raw.startswith((b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff")):
+        raise ConfigError(f"{name}: the file is UTF-32 encoded; save it as UTF-8")
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise ConfigError(f"{name}: the file is UTF-16 encoded; save it as UTF-8")
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    if b"\x00" in raw:
+        head = raw[:4096]
+        even, odd = head[0::2], head[1::2]
+        if len(head) >= 2 and max(even.count(0) / len(even), odd.count(0) / max(len(odd), 1)) > 0.4:
+            raise ConfigError(
+                f"{name}: the file looks UTF-16 encoded (without a byte-order mark); "
+                "save it as UTF-8"
+            )
+        line = raw[: raw.index(b"\x00")].count(b"\n") + 1
+        raise ConfigError(f"{name}:{line}: not a text file (it contains NUL bytes)")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        if latin1:
+            return raw.decode("latin-1")
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            f"{name}:{line}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); save the file as UTF-8"
+        ) from None
+
+
+class _Budget:
+    """Nodes left for one load (all files, aliases expanded)."""
+
+    def __init__(self, nodes: int = MAX_NODES):
+        self.left = nodes
+
+
+def _scan(text: str, name: str, budget: _Budget) -> None:
+    """Check nesting depth and the expanded size (aliases included) from the event stream.
+
+    The parser is iterative, so this runs before the (recursive) composer and before any alias
+    is expanded: a 3000-deep nesting or an alias bomb ("billion laughs") is refused in
+    milliseconds.
+    """
+    sizes: dict[str, int] = {}
+    stack: list[list[Any]] = []  # [anchor, expanded size] of each open collection
+    total = 0
+
+    def add(n: int, ev: yaml.Event) -> None:
+        nonlocal total
+        if stack:
+            stack[-1][1] += n
+        else:
+            total += n
+        if total + sum(s for _, s in stack) > budget.left:
+            line = ev.start_mark.line + 1 if ev.start_mark else None
+            raise ConfigError(
+                f"{name}{f':{line}' if line else ''}: too many values (more than "
+                f"{MAX_NODES} with every alias expanded); a config file needs far fewer"
+            )
+
+    for ev in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(ev, yaml.CollectionStartEvent):
+            if len(stack) >= MAX_DEPTH:
+                raise ConfigError(
+                    f"{name}:{ev.start_mark.line + 1}: nesting deeper than {MAX_DEPTH} levels"
+                )
+            stack.append([ev.anchor, 1])
+        elif isinstance(ev, yaml.CollectionEndEvent):
+            anchor, size = stack.pop()
+            if anchor is not None:
+                sizes[anchor] = size
+            add(size, ev)
+        elif isinstance(ev, yaml.ScalarEvent):
+            if ev.anchor is not None:
+                sizes[ev.anchor] = 1
+            add(1, ev)
+        elif isinstance(ev, yaml.AliasEvent):
+            add(sizes.get(ev.anchor, 1), ev)
+    budget.left -= total
+
+
+class _Converter:
+    """Composed YAML nodes to Python data, recording the line of every key path.
+
+    Keys must be scalars, a key may appear once per mapping, merge keys (``<<``) are refused;
+    each problem is a ConfigError naming the file, line and key path.
+    """
+
+    def __init__(self, name: str):
+        self.name = name
+        self.lines: dict[KeyPath, int] = {}
+        self.constructor = yaml.constructor.SafeConstructor()
+
+    def data(self, node: yaml.Node, prefix: KeyPath) -> Any:
+        self.lines[prefix] = node.start_mark.line + 1
+        if isinstance(node, yaml.MappingNode):
+            out: dict[Any, Any] = {}
+            first: dict[Any, int] = {}
+            for key_node, value_node in node.value:
+                line = key_node.start_mark.line + 1
+                where = f"{self.name}:{line}"
+                if not isinstance(key_node, yaml.ScalarNode):
+                    what = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                    raise ConfigError(
+                        f"{where}: {_key_str(prefix)}: a {what} used as a key; keys are plain names"
+                    )
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    raise ConfigError(
+                        f"{where}: {_key_str(prefix)}: merge keys (<<) are not supported; "
+                        "write the keys out"
+                    )
+                key = self.scalar(key_node)
+                if key in first:
+                    raise ConfigError(
+                        f"{where}: {_key_str((*prefix, key))}: duplicate key (lines "
+                        f"{first[key]} and {line}); each key may appear once"
+                    )
+                first[key] = line
+                out[key] = self.data(value_node, (*prefix, key))
+                self.lines[(*prefix, key)] = line
+            return out
+        if isinstance(node, yaml.SequenceNode):
+            return [self.data(v, (*prefix, i)) for i, v in enumerate(node.value)]
+        return self.scalar(node)
+
+    def scalar(self, node: yaml.Node) -> Any:
+        try:
+            return self.constructor.construct_object(node)
+        except yaml.YAMLError as exc:  # e.g. an unknown tag
+            line = node.start_mark.line + 1
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise ConfigError(f"{self.name}:{line}: invalid YAML: {problem}") from None
+
+
+def _yaml_error(name: str, exc: yaml.YAMLError) -> ConfigError:
+    if isinstance(exc, yaml.reader.ReaderError):
+        return ConfigError(
+            f"{name}: not a text file (character 0x{exc.character:02x} at position {exc.position})"
+        )
+    mark = getattr(exc, "problem_mark", None)
+    where = f":{mark.line + 1}" if mark is not None else ""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    return ConfigError(f"{name}{where}: invalid YAML: {problem}")
+
+
+def parse_yaml(
+    text: str, name: str, budget: _Budget | None = None
+) -> tuple[Any, dict[KeyPath, int]]:
+    """Parse YAML text (``name`` is used in messages); returns data and key-path lines.
+
+    Applies every limit of :func:`read_yaml` except the file checks; an empty text is None.
+    """
+    budget = budget or _Budget()
+    try:
+        _scan(text, name, budget)
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f":{mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{_display(path)}{where}: invalid YAML: {problem}") from None
+        raise _yaml_error(name, exc) from None
     if node is None:
-        return {}, {}
-    lines: dict[KeyPath, int] = {}
-    try:
-        data = _node_to_data(node, (), lines)
-    except yaml.YAMLError as exc:  # e.g. a bad tag inside a scalar
-        raise ConfigError(f"{_display(path)}: invalid YAML: {exc}") from None
+        return None, {}
+    conv = _Converter(name)
+    return conv.data(node, ()), conv.lines
+
+
+def read_yaml(path: Path, budget: _Budget | None = None) -> tuple[Any, dict[KeyPath, int]]:
+    """Parse one YAML file; returns its data (a mapping) and the line number of every key path.
+
+    The file must be UTF-8 text of at most :data:`MAX_BYTES`, nest at most :data:`MAX_DEPTH`
+    levels, hold at most :data:`MAX_NODES` values with aliases expanded, have scalar keys that
+    each appear once per mapping, and hold a mapping at the top level; anything else is a
+    one-line ConfigError naming the file.
+    """
+    path = Path(path)
+    name = _display(path)
+    data, lines = parse_yaml(read_text(path), name, budget)
+    if data is None:
+        raise ConfigError(f"{name}: the file is empty (expected a mapping of keys)")
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            f"{name}: expected a mapping of keys at the top level, got {_type_name(data)}"
+        )
     return data, lines
 
 
+def _type_name(value: Any) -> str:
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, str):
+        return f"the text {value[:40]!r}"
+    return f"{type(value).__name__} {value!r}"[:60]
+
+
 def _resolve(
-    data: Any, base: Path, prefix: KeyPath, src: Source, stack: tuple[Path, ...], errors: list[str]
+    data: Any,
+    base: Path,
+    prefix: KeyPath,
+    src: Source,
+    stack: tuple[Path, ...],
+    errors: list[str],
+    budget: _Budget | None = None,
 ) -> Any:
     """Embed referenced YAML files and absolutise data-file paths (see module docstring)."""
+    budget = budget or _Budget()
     if isinstance(data, Mapping):
-        return {k: _resolve(v, base, (*prefix, k), src, stack, errors) for k, v in data.items()}
+        return {
+            k: _resolve(v, base, (*prefix, k), src, stack, errors, budget) for k, v in data.items()
+        }
     if isinstance(data, list):
-        return [_resolve(v, base, (*prefix, i), src, stack, errors) for i, v in enumerate(data)]
+        return [
+            _resolve(v, base, (*prefix, i), src, stack, errors, budget) for i, v in enumerate(data)
+        ]
     if isinstance(data, str) and data.lower().endswith(PATH_SUFFIXES) and "\n" not in data:
         target = (base / data).expanduser()
         here, line = src.locate(prefix)
@@ -130,27 +337,31 @@ def _resolve(
         if target in stack:
             errors.append(f"{where}: circular reference to {_display(target)}")
             return data
+        if len(stack) >= MAX_EMBED_DEPTH:
+            errors.append(f"{where}: files reference files more than {MAX_EMBED_DEPTH} deep")
+            return data
         try:
-            sub, sub_lines = read_yaml(target)
+            sub, sub_lines = read_yaml(target, budget)
         except ConfigError as exc:
             errors.extend(exc.messages)
             return data
         src.files[prefix] = target
         for k, v in sub_lines.items():
             src.lines[(*prefix, *k)] = v
-        return _resolve(sub, target.parent, prefix, src, (*stack, target), errors)
+        return _resolve(sub, target.parent, prefix, src, (*stack, target), errors, budget)
     return data
 
 
 def load_data(path: str | Path) -> tuple[Any, Source]:
     """Read ``path`` and every file it references; returns the merged data and its sources."""
     path = Path(path)
-    data, lines = read_yaml(path)
+    budget = _Budget()
+    data, lines = read_yaml(path, budget)
     src = Source(files={(): path.resolve() if path.exists() else path}, lines=dict(lines))
     errors: list[str] = []
-    merged = _resolve(data, path.resolve().parent, (), src, (path.resolve(),), errors)
+    merged = _resolve(data, path.resolve().parent, (), src, (path.resolve(),), errors, budget)
     if errors:
-        raise ConfigError(errors)
+        raise ConfigError(list(dict.fromkeys(errors)))
     return merged, src
 
 
@@ -308,24 +519,177 @@ def _data_loc(raw: Any, loc: tuple[Any, ...]) -> KeyPath:
     return tuple(out)
 
 
+# ---------------------------------------------------------------------------------------------
+# kinds of file
+
+#: The kinds of config file, as named in messages.
+KINDS = ("car", "track", "differential", "tyre", "manoeuvre", "sweep", "track source")
+
+#: What each command takes (for "this is a car file; `lap` takes a track file").
+TAKES = {
+    "lap": "a track file",
+    "gg": "car files (or differential files after a car file, with --phases)",
+    "sim": "a manoeuvre file",
+    "sweep": "a sweep file",
+    "diff-map": "a differential or car file",
+    "--diff": "a differential file",
+}
+
+#: The command that takes each kind (when no command is running, e.g. the library is used).
+_COMMAND_OF = {"track": "lap", "car": "gg", "manoeuvre": "sim", "sweep": "sweep",
+               "differential": "diff-map"}  # fmt: skip
+
+
+def _kind_schemas() -> dict[str, Any]:
+    from lsd_ocp.config.car import CarConfig
+    from lsd_ocp.config.differential import DiffConfig
+    from lsd_ocp.config.lap import LapConfig
+    from lsd_ocp.config.manoeuvre import Manoeuvre
+    from lsd_ocp.config.track import TrackSource
+    from lsd_ocp.config.tyre import TyreConfig
+    from lsd_ocp.sweep.spec import SweepSpec
+
+    return {
+        "car": CarConfig,
+        "track": LapConfig,
+        "differential": DiffConfig,
+        "tyre": TyreConfig,
+        "manoeuvre": Manoeuvre,
+        "sweep": SweepSpec,
+        "track source": TrackSource,
+    }
+
+
+@functools.cache
+def _kind_signatures() -> tuple[dict[str, frozenset[str]], dict[str, tuple[str, frozenset[str]]]]:
+    """Top-level field names of each kind (all union members) and each union's tag values."""
+    import typing
+
+    fields: dict[str, frozenset[str]] = {}
+    tags: dict[str, tuple[str, frozenset[str]]] = {}
+    for kind, schema in _kind_schemas().items():
+        members = [m for m in _members(schema) if isinstance(m, type) and issubclass(m, BaseModel)]
+        fields[kind] = frozenset(f for m in members for f in m.model_fields)
+        if len(members) > 1:
+            common = set.intersection(*(set(m.model_fields) for m in members))
+            for name in sorted(common):
+                values = [typing.get_args(m.model_fields[name].annotation) for m in members]
+                if all(
+                    typing.get_origin(m.model_fields[name].annotation) is typing.Literal
+                    for m in members
+                ):
+                    tags[kind] = (name, frozenset(v for vs in values for v in vs))
+    return fields, tags
+
+
+def detect_kind(data: Any) -> str | None:
+    """Which kind of config file (:data:`KINDS`) ``data`` is, from its top-level keys.
+
+    A key that only one kind has counts for that kind, and so does the tag of a union
+    (``type: plate`` for a differential, ``type: csv`` for a track source, ``model: mf`` for a
+    tyre).  Without such keys the kind with most matching keys wins (a car first on a tie);
+    None when no key matches any kind.
+    """
+    if not isinstance(data, Mapping):
+        return None
+    fields, tags = _kind_signatures()
+    keys = {k for k in data if isinstance(k, str)} - {"name", "description"}
+    owners = {k: [kind for kind in KINDS if k in fields[kind]] for k in keys}
+    score = dict.fromkeys(KINDS, 0)
+    for kinds in owners.values():
+        if len(kinds) == 1:
+            score[kinds[0]] += 2
+    for kind, (tag, values) in tags.items():
+        if isinstance(data.get(tag), str) and data[tag] in values:
+            score[kind] += 2
+    if max(score.values()) == 0:
+        for kinds in owners.values():
+            for kind in kinds:
+                score[kind] += 1
+    best = max(score.values())
+    if best == 0:
+        return None
+    top = [kind for kind in KINDS if score[kind] == best]
+    return top[0] if len(top) == 1 or best == 1 else None
+
+
+def _command() -> str | None:
+    """The name of the lsd-ocp command being run, if any (for messages)."""
+    click = sys.modules.get("click")
+    ctx = click.get_current_context(silent=True) if click is not None else None
+    return ctx.info_name if ctx is not None and ctx.parent is not None else None
+
+
+def kind_error(name: str, found: str, wanted: str, command: str | None = None) -> ConfigError:
+    """'FILE: this is a car file; `lap` takes a track file'."""
+    command = command or _command() or _COMMAND_OF.get(wanted)
+    takes = TAKES.get(command or "", f"a {wanted} file")
+    return ConfigError(f"{name}: this is {_a(found)} file; `{command}` takes {takes}")
+
+
+def _a(kind: str) -> str:
+    return ("an " if kind[0] in "aeiou" else "a ") + kind
+
+
+def expect_kind(data: Any, path: str | Path, wanted: str, command: str | None = None) -> None:
+    """Raise :func:`kind_error` if ``data`` (the content of ``path``) is another kind of file."""
+    found = detect_kind(data)
+    if found is not None and found != wanted:
+        raise kind_error(_display(Path(path)), found, wanted, command)
+
+
+def _missing_tag(kind: str) -> str | None:
+    tag = _kind_signatures()[1].get(kind)
+    if tag is None:
+        return None
+    name, values = tag
+    return (
+        f"this looks like {_a(kind)} file but it has no `{name}:` key; expected one of "
+        + ", ".join(sorted(values))
+    )
+
+
 def validate(data: Any, schema: Any, src: Source) -> Any:
     """Validate merged data against ``schema`` (a model class or an annotated union type),
-    converting every error to one line."""
+    converting every error to one line.
+
+    When ``data`` is the whole content of a file (as :func:`load_data` returns it) and does not
+    validate, a file of another kind (:func:`detect_kind`) gets the one line of
+    :func:`kind_error` instead of one line per key.
+    """
+    f, _ = src.locate(())
     if not isinstance(data, Mapping):
-        f, _ = src.locate(())
         raise ConfigError(
             f"{_display(f)}: expected a mapping of keys at the top level, got {type(data).__name__}"
         )
     try:
         return TypeAdapter(schema).validate_python(data)
     except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        whole_file = () in src.lines
+        wanted = next((k for k, v in _kind_schemas().items() if v is schema), None)
+        if whole_file and wanted is not None:
+            found = detect_kind(data)
+            if found is not None and found != wanted:
+                raise kind_error(_display(f), found, wanted) from None
+        from lsd_ocp.models.tir import TirError
+
         lines = []
-        for err in exc.errors(include_url=False):
+        for err in errors:
             loc = _data_loc(data, tuple(err.get("loc", ())))
-            f, line = src.locate(loc)
-            where = f"{_display(f)}{f':{line}' if line else ''}"
+            cause = (err.get("ctx") or {}).get("error")
+            if isinstance(cause, TirError):
+                lines.append(str(cause))  # names the .tir file, its section and key
+                continue
+            if err.get("type") == "union_tag_not_found" and loc == () and wanted:
+                hint = _missing_tag(wanted)
+                if hint:
+                    lines.append(f"{_display(f)}: {hint}")
+                    continue
+            fl, line = src.locate(loc)
+            where = f"{_display(fl)}{f':{line}' if line else ''}"
             lines.append(f"{where}: {_key_str(loc)}: {_friendly(err, schema, loc, data)}")
-        raise ConfigError(lines) from None
+        raise ConfigError(list(dict.fromkeys(lines))) from None
 
 
 def load(path: str | Path, schema: type[M] | Any) -> M:

@@ -8,7 +8,15 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from lsd_ocp.config.loader import load_data, validate
+from lsd_ocp.config.loader import (
+    Source,
+    _display,
+    _kind_schemas,
+    detect_kind,
+    load_data,
+    validate,
+)
+from lsd_ocp.errors import ConfigError
 
 Row = tuple[str, str, str]
 
@@ -69,58 +77,38 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
     return rows
 
 
-def _kind_of(path: Path, data: Any) -> str:
-    if path.suffix.lower() == ".tir":
-        return "tyre"
-    if isinstance(data, dict):
-        if "source" in data and "vehicle" in data:
-            return "track"
-        if "type" in data and "vehicle" not in data:
-            return "differential"
-        if "model" in data and "vehicle" not in data:
-            return "tyre"
-    return "car"
-
-
 def check_config(path: str | Path) -> tuple[str, list[Row]]:
-    """Validate ``path`` as whatever config it is; returns its kind and resolved rows."""
+    """Validate ``path`` as whatever config it is; returns its kind and resolved rows.
+
+    The kind comes from the file's top-level keys (:func:`~lsd_ocp.config.loader.detect_kind`;
+    a ``.tir`` file is a tyre); a file whose keys match no kind is one error line.
+    """
     path = Path(path)
     if path.suffix.lower() == ".tir":
-        data: Any = {"model": "mf", "tir": str(path.resolve())}
-        from lsd_ocp.config.loader import Source
-
-        src = Source(files={(): path})
         if not path.is_file():
-            from lsd_ocp.errors import ConfigError
-
-            raise ConfigError(f"{path}: file not found")
+            raise ConfigError(f"{_display(path)}: file not found")
+        data: Any = {"model": "mf", "tir": str(path.resolve())}
+        src = Source(files={(): path})
+        kind: str | None = "tyre"
     else:
         data, src = load_data(path)
-    kind = _kind_of(path, data)
-    schema = _schema(kind)
-    cfg = validate(data, schema, src)
+        kind = detect_kind(data)
+    if kind is None:
+        keys = ", ".join(str(k) for k in list(data)[:6]) or "none"
+        raise ConfigError(
+            f"{_display(path)}: cannot tell what kind of file this is from its top-level keys "
+            f"({keys}); `check` takes a car, track, differential, tyre, manoeuvre, sweep or "
+            "track source file"
+        )
+    if kind == "sweep":
+        from lsd_ocp.sweep.spec import load_sweep
+
+        return kind, describe_model(load_sweep(path).spec)
+    cfg = validate(data, _kind_schemas()[kind], src)
     rows = describe_model(cfg)
     if kind == "car":
         rows.extend(_car_derived(cfg))
     return kind, rows
-
-
-def _schema(kind: str) -> Any:
-    if kind == "differential":
-        from lsd_ocp.config.differential import DiffConfig
-
-        return DiffConfig
-    if kind == "tyre":
-        from lsd_ocp.config.tyre import TyreConfig
-
-        return TyreConfig
-    if kind == "track":
-        from lsd_ocp.config.lap import LapConfig
-
-        return LapConfig
-    from lsd_ocp.config.car import CarConfig
-
-    return CarConfig
 
 
 def _car_derived(car: Any) -> list[Row]:
