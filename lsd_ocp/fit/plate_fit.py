@@ -442,24 +442,33 @@ def _angle_sensitivity(theta: float, mu_r: float) -> float:
     return 2.0 / max(abs(math.sin(a)), 1e-12)
 
 
-def _limits_of(obj: Any) -> tuple[float, float]:
-    """(lower, upper) limits stated by the metadata of a schema field or annotated type."""
+def _limits_of(obj: Any) -> tuple[float, bool, float, bool]:
+    """(lower, open, upper, open) limits stated by a schema field's or annotated type's
+    metadata (pydantic ``ge``/``gt``/``le``/``lt`` or the schema's ``Bounds``)."""
     import typing
 
-    lo, hi = -math.inf, math.inf
+    lo, lo_open, hi, hi_open = -math.inf, False, math.inf, False
     meta = list(getattr(obj, "metadata", None) or getattr(obj, "__metadata__", ()))
+    limits: list[tuple[float, bool, float, bool]] = []
     for m in meta:
-        for attr in ("ge", "gt", "lo"):
+        for attr, is_open in (("ge", False), ("gt", True)):
             if getattr(m, attr, None) is not None:
-                lo = max(lo, float(getattr(m, attr)))
-        for attr in ("le", "lt", "hi"):
+                limits.append((float(getattr(m, attr)), is_open, math.inf, False))
+        for attr, is_open in (("le", False), ("lt", True)):
             if getattr(m, attr, None) is not None:
-                hi = min(hi, float(getattr(m, attr)))
+                limits.append((-math.inf, False, float(getattr(m, attr)), is_open))
+        if getattr(m, "lo", None) is not None and getattr(m, "hi", None) is not None:
+            limits.append((float(m.lo), bool(getattr(m, "lo_open", False)), float(m.hi),
+                           bool(getattr(m, "hi_open", False))))
     for arg in typing.get_args(getattr(obj, "annotation", obj)):
         if arg is not type(None) and typing.get_args(arg):
-            a_lo, a_hi = _limits_of(arg)
-            lo, hi = max(lo, a_lo), min(hi, a_hi)
-    return lo, hi
+            limits.append(_limits_of(arg))
+    for a_lo, a_lo_open, a_hi, a_hi_open in limits:
+        if a_lo > lo or (a_lo == lo and a_lo_open):
+            lo, lo_open = a_lo, a_lo_open
+        if a_hi < hi or (a_hi == hi and a_hi_open):
+            hi, hi_open = a_hi, a_hi_open
+    return lo, lo_open, hi, hi_open
 
 
 def schema_bounds(base: PlateParams | None = None) -> dict[str, tuple[float, float]]:
@@ -472,10 +481,10 @@ def schema_bounds(base: PlateParams | None = None) -> dict[str, tuple[float, flo
 
     out = {}
     for name, (model, fld, scale) in _SCHEMA_FIELDS.items():
-        lo, hi = _limits_of(getattr(schema, model).model_fields[fld])
+        lo, lo_open, hi, hi_open = _limits_of(getattr(schema, model).model_fields[fld])
         lo, hi = lo / scale, hi / scale
-        pad = 1e-6 * (hi - lo) if math.isfinite(hi - lo) else 0.0
-        out[name] = (lo + pad, hi - pad)
+        pad = 1e-6 * (hi - lo) if math.isfinite(hi - lo) else 1e-9
+        out[name] = (lo + pad if lo_open else lo, hi - pad if hi_open else hi)
     if base is not None:
         lock = math.atan(1.0 / float(base.ramp_friction)) - math.radians(0.01)
         for name in ("ramp_angle_drive", "ramp_angle_coast"):
