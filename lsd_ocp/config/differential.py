@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 
-from lsd_ocp.config._base import StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, Bounds, StrictModel, field_error
 from lsd_ocp.models import plate as _plate
 from lsd_ocp.models.differential import LOCKED_CAPACITY, ActiveParams
 from lsd_ocp.models.plate import RPM, TABLE_3_2, ClutchFriction, PlateParams
@@ -55,8 +55,15 @@ def _even_faces(v: int) -> int:
     return v
 
 
-#: A number of friction faces: a positive even integer (two faces per friction disc).
-EvenFaces = Annotated[int, AfterValidator(_even_faces)]
+#: A number of friction faces: a positive even integer (two faces per friction disc), 2..100.
+_FACES = Bounds(2.0, 100.0, "1")
+EvenFaces = Annotated[int, AfterValidator(_even_faces), _FACES, AfterValidator(_FACES.check)]
+#: A clutch or ramp radius [mm].
+RadiusMM = Bounded(1.0, 500.0, "mm")
+#: A fluid or plate temperature [degC].
+TemperatureDegC = Bounded(-50.0, 300.0, "degC")
+#: A friction coefficient strictly between 0 and 1 [1].
+FrictionCoefficient = Bounded(0.0, 1.0, "1", lo_open=True, hi_open=True)
 
 
 # --------------------------------------------------------------------------------------------
@@ -71,40 +78,56 @@ class ClutchFrictionConfig(StrictModel):
 
     model: Literal["constant", "speed", "speed_load"] = Field(
         "speed", description="friction law: constant, speed (Eq 3.44) or speed_load (Eq 3.46)")
-    mu_p: float | None = Field(None, gt=0.0, lt=1.0,
-                               description="constant clutch friction coefficient [1]")
-    c1: float = Field(TABLE_3_2[0], description="Eq 3.44 coefficient c1 [1]")
-    c2: float = Field(TABLE_3_2[1], description="Eq 3.44 coefficient c2 [1/rpm]")
-    c3: float = Field(TABLE_3_2[2], description="Eq 3.44 coefficient c3 [1]")
-    c4: float = Field(TABLE_3_2[3], description="Eq 3.44 coefficient c4 [1]")
-    c5: float = Field(TABLE_3_2[4], description="Eq 3.45 coefficient c5 [1]")
-    c6: float = Field(TABLE_3_2[5], description="Eq 3.45 exponent c6 (load in N) [1]")
-    c7: float = Field(TABLE_3_2[6], description="Eq 3.45 coefficient c7 [1]")
-    clamp_force_ref: float = Field(7000.0, gt=0.0,
-                                   description="reference clamp load F_cref of Eq 3.46 [N]")
-    clamp_force_floor: float = Field(_plate.CLAMP_FORCE_FLOOR, gt=0.0,
-                                     description="load below which Eq 3.45 is held [N]")
-    reference_slip_speed_rpm: float = Field(
-        40.0, gt=0.0, description="slip speed at which preload torques in Nm are stated")
-    slip_speed_floor_rpm: float = Field(
-        _plate.SLIP_SPEED_FLOOR_RPM, gt=0.0,
+    mu_p: FrictionCoefficient | None = Field(
+        None, description="constant clutch friction coefficient [1]")
+    c1: Bounded(-1.0, 1.0, "1") = Field(TABLE_3_2[0], description="Eq 3.44 coefficient c1 [1]")
+    c2: Bounded(-1000.0, 1000.0, "1/rpm") = Field(
+        TABLE_3_2[1], description="Eq 3.44 coefficient c2 [1/rpm]")
+    c3: Bounded(-1.0, 1.0, "1") = Field(TABLE_3_2[2], description="Eq 3.44 coefficient c3 [1]")
+    c4: Bounded(-1.0, 1.0, "1") = Field(TABLE_3_2[3], description="Eq 3.44 coefficient c4 [1]")
+    c5: Bounded(-1.0e4, 1.0e4, "1") = Field(
+        TABLE_3_2[4], description="Eq 3.45 coefficient c5 [1]")
+    c6: Bounded(-5.0, 5.0, "1") = Field(
+        TABLE_3_2[5], description="Eq 3.45 exponent c6 (load in N) [1]")
+    c7: Bounded(-100.0, 100.0, "1") = Field(
+        TABLE_3_2[6], description="Eq 3.45 coefficient c7 [1]")
+    clamp_force_ref: Bounded(1.0, 1.0e6, "N") = Field(
+        7000.0, description="reference clamp load F_cref of Eq 3.46 [N]")
+    clamp_force_floor: Bounded(1e-3, 1.0e5, "N") = Field(
+        _plate.CLAMP_FORCE_FLOOR, description="load below which Eq 3.45 is held [N]")
+    reference_slip_speed_rpm: Bounded(0.1, 1.0e4, "rpm") = Field(
+        40.0, description="slip speed at which preload torques in Nm are stated")
+    slip_speed_floor_rpm: Bounded(1e-3, 1000.0, "rpm") = Field(
+        _plate.SLIP_SPEED_FLOOR_RPM,
         description="slip speed below which Eq 3.44 is not extrapolated")
 
     @model_validator(mode="after")
     def _check(self) -> ClutchFrictionConfig:
         if self.model == "constant" and self.mu_p is None:
-            raise ValueError("model 'constant' needs mu_p")
+            raise field_error("mu_p", "model 'constant' needs mu_p")
         if self.model != "constant" and self.mu_p is not None:
-            raise ValueError(f"mu_p is only used with model 'constant' (model is {self.model!r})")
+            raise field_error(
+                "mu_p", f"mu_p is only used with model 'constant' (model is {self.model!r})",
+                self.mu_p)
         if self.model != "constant":
             fr = self.to_params()
             for n in (0.0, 1.0, 10.0, 100.0, 1000.0, 5000.0):
                 mu = float(_plate.clutch_friction(n * RPM, 1.0e4, fr))
                 if not 0.0 < mu < 1.0:
-                    raise ValueError(
-                        f"the friction law gives mu_p = {mu:.3g} at {n:g} rpm; it must stay "
-                        "between 0 and 1 for slip speeds up to 5000 rpm")
+                    key = self._changed_coefficient()
+                    raise field_error(
+                        key, f"the friction law gives mu_p = {mu:.3g} at {n:g} rpm; it must "
+                        "stay between 0 and 1 for slip speeds up to 5000 rpm", getattr(self, key))
         return self
+
+    def _changed_coefficient(self) -> str:
+        """The first of c1..c7 (those the model uses) that differs from Table 3.2: the key
+        an out-of-range friction law is reported at (c1 if none differs)."""
+        used = 7 if self.model == "speed_load" else 4
+        for i in range(used):
+            if getattr(self, f"c{i + 1}") != TABLE_3_2[i]:
+                return f"c{i + 1}"
+        return "c1"
 
     def to_params(self) -> ClutchFriction:
         """The model-side friction law."""
@@ -125,10 +148,12 @@ class ClutchFrictionConfig(StrictModel):
 class _PreloadBase(StrictModel):
     """A preload given either as a torque or as adjuster clicks (thesis Sec 3.3.2)."""
 
-    torque: float | None = Field(None, ge=0.0, description="preload torque [Nm]")
-    clicks: float | None = Field(None, ge=0.0, description="adjuster clicks n_c [1]")
-    clicks_total: int = Field(24, gt=0, description="clicks per adjuster turn n_ct [1]")
-    thread_pitch_mm: float = Field(1.25, gt=0.0, description="adjuster thread pitch t_hp")
+    torque: Bounded(0.0, 1.0e4, "Nm") | None = Field(None, description="preload torque [Nm]")
+    clicks: Bounded(0.0, 1000.0, "1") | None = Field(
+        None, description="adjuster clicks n_c [1]")
+    clicks_total: BoundedInt(1, 1000) = Field(24, description="clicks per adjuster turn n_ct [1]")
+    thread_pitch_mm: Bounded(0.1, 10.0, "mm") = Field(
+        1.25, description="adjuster thread pitch t_hp")
 
     @model_validator(mode="before")
     @classmethod
@@ -139,7 +164,10 @@ class _PreloadBase(StrictModel):
 
     @model_validator(mode="after")
     def _one_of(self) -> _PreloadBase:
-        if (self.torque is None) == (self.clicks is None):
+        if self.torque is not None and self.clicks is not None:
+            raise field_error("clicks", "give either torque (Nm) or clicks, not both",
+                              self.clicks)
+        if self.torque is None and self.clicks is None:
             raise ValueError("give either torque (Nm) or clicks, not both or neither")
         return self
 
@@ -152,18 +180,19 @@ class _PreloadBase(StrictModel):
 class PositivePreload(_PreloadBase):
     """Static positive preload T_pp: a torque [Nm] or clicks (Eq 3.48-3.49, Table 3.5)."""
 
-    spring_stiffness: float = Field(2.8e6, gt=0.0,
-                                    description="Belleville spring stiffness k_b [N/m]")
-    clicks_offset: float = Field(
-        2.0, ge=0.0,
+    spring_stiffness: Bounded(1.0e3, 1.0e10, "N/m") = Field(
+        2.8e6, description="Belleville spring stiffness k_b [N/m]")
+    clicks_offset: Bounded(0.0, 1000.0, "1") = Field(
+        2.0,
         description="clicks of free travel before the spring bears on the pack (Table 3.5) [1]")
 
     @model_validator(mode="after")
     def _offset(self) -> PositivePreload:
         if self.clicks is not None and self.clicks < self.clicks_offset:
-            raise ValueError(
+            raise field_error(
+                "clicks",
                 f"clicks ({self.clicks:g}) must be >= clicks_offset ({self.clicks_offset:g}), "
-                "the clicks of free travel before the spring bears on the pack")
+                "the clicks of free travel before the spring bears on the pack", self.clicks)
         return self
 
 
@@ -176,11 +205,11 @@ class NegativePreload(_PreloadBase):
     if the ramps were pre-loaded towards each other.  Clicks stay non-negative.
     """
 
-    torque: float | None = Field(
+    torque: Bounded(-1.0e4, 1.0e4, "Nm") | None = Field(
         None, description="threshold input torque [Nm]; negative: the ramp engages before "
         "the input torque does (Tables 5.6, 7.4)")
-    spring_stiffness: float = Field(19.6e6, gt=0.0,
-                                    description="negative-preload spring stiffness k_b [N/m]")
+    spring_stiffness: Bounded(1.0e3, 1.0e10, "N/m") = Field(
+        19.6e6, description="negative-preload spring stiffness k_b [N/m]")
 
 
 class PinionMateGeometry(StrictModel):
@@ -190,27 +219,32 @@ class PinionMateGeometry(StrictModel):
     the contact angles follow from the radii by Eq 3.19.
     """
 
-    pinion_mate_friction: float = Field(
-        0.10, gt=0.0, lt=1.0,
+    pinion_mate_friction: FrictionCoefficient = Field(
+        0.10,
         description="back-face friction mu_pm (the 0.10 of Tables 3.1, 3.3, 3.8) [1]")
-    sphere_radius_mm: float = Field(45.0, gt=0.0, description="spherical back-face radius r_s")
-    contact_inner_radius_mm: float = Field(9.0, gt=0.0, description="inner contact radius r_p1")
-    contact_outer_radius_mm: float = Field(20.0, gt=0.0,
-                                           description="outer contact radius r_p2")
-    pitch_diameter_mm: float = Field(30.0, gt=0.0,
-                                     description="pinion-mate mean pitch-cone diameter d_m1")
-    pressure_angle_deg: float = Field(25.0, gt=0.0, lt=45.0, description="mesh pressure angle")
-    pitch_cone_angle_deg: float = Field(35.0, gt=0.0, lt=90.0,
-                                        description="pinion pitch-cone angle delta_p")
+    sphere_radius_mm: RadiusMM = Field(45.0, description="spherical back-face radius r_s")
+    contact_inner_radius_mm: Bounded(0.1, 500.0, "mm") = Field(
+        9.0, description="inner contact radius r_p1")
+    contact_outer_radius_mm: Bounded(0.1, 500.0, "mm") = Field(
+        20.0, description="outer contact radius r_p2")
+    pitch_diameter_mm: Bounded(1.0, 1000.0, "mm") = Field(
+        30.0, description="pinion-mate mean pitch-cone diameter d_m1")
+    pressure_angle_deg: Bounded(0.0, 45.0, "deg", lo_open=True, hi_open=True) = Field(
+        25.0, description="mesh pressure angle")
+    pitch_cone_angle_deg: Bounded(0.0, 90.0, "deg", lo_open=True, hi_open=True) = Field(
+        35.0, description="pinion pitch-cone angle delta_p")
 
     @model_validator(mode="after")
     def _radii(self) -> PinionMateGeometry:
         if not (self.contact_inner_radius_mm < self.contact_outer_radius_mm
                 < self.sphere_radius_mm):
-            raise ValueError(
+            key = ("contact_inner_radius_mm"
+                   if self.contact_inner_radius_mm >= self.contact_outer_radius_mm
+                   else "contact_outer_radius_mm")
+            raise field_error(key,
                 "need contact_inner_radius_mm < contact_outer_radius_mm < sphere_radius_mm, got "
                 f"{self.contact_inner_radius_mm:g}, {self.contact_outer_radius_mm:g}, "
-                f"{self.sphere_radius_mm:g}")
+                f"{self.sphere_radius_mm:g}", getattr(self, key))
         g = self.gradient()
         if not 0.0 <= g < 1.0:
             raise ValueError(f"the geometry gives a preload gradient {g:.3g}; it must be in [0, 1)")
@@ -244,8 +278,8 @@ class LockedConfig(StrictModel):
     """Locked axle (spool): a very stiff clutch law plus an exact-lock flag for builders."""
 
     type: Literal["locked"] = "locked"
-    capacity: float = Field(LOCKED_CAPACITY, gt=0.0,
-                            description="capacity of the stiff clutch law [Nm]")
+    capacity: Bounded(1.0, 1.0e7, "Nm") = Field(
+        LOCKED_CAPACITY, description="capacity of the stiff clutch law [Nm]")
 
     def describe(self) -> list[Row]:
         """(name, value, unit) rows for ``lsd-ocp check``."""
@@ -256,17 +290,19 @@ class PlateConfig(StrictModel):
     """Plate (Salisbury) LSD, thesis Sec 3.1-3.4 (defaults: Tables 3.1-3.2, 3.5, 3.7)."""
 
     type: Literal["plate"] = "plate"
-    ramp_friction: float = Field(0.13, gt=0.0, lt=1.0,
-                                 description="ramp-crosspin friction mu_r [1]")
-    ramp_angle_drive_deg: float = Field(gt=0.0, lt=90.0, description="drive ramp angle theta_rd")
-    ramp_angle_coast_deg: float = Field(gt=0.0, lt=90.0, description="coast ramp angle theta_rc")
+    ramp_friction: FrictionCoefficient = Field(
+        0.13, description="ramp-crosspin friction mu_r [1]")
+    ramp_angle_drive_deg: Bounded(0.0, 90.0, "deg", lo_open=True, hi_open=True) = Field(
+        description="drive ramp angle theta_rd")
+    ramp_angle_coast_deg: Bounded(0.0, 90.0, "deg", lo_open=True, hi_open=True) = Field(
+        description="coast ramp angle theta_rc")
     friction_faces: EvenFaces = Field(
         description="number of friction faces z_f (positive, even) [1]")
     positive_preload: PositivePreload = Field(
         default_factory=lambda: PositivePreload(torque=0.0),
         description="static positive preload T_pp: a torque [Nm] or clicks")
-    preload_gradient: float | None = Field(
-        None, ge=0.0, lt=1.0,
+    preload_gradient: Bounded(0.0, 1.0, "1", hi_open=True) | None = Field(
+        None,
         description="positive-preload gradient nabla_pp [1] (default 0.05, Table 3.1)")
     pinion_mate_geometry: PinionMateGeometry | None = Field(
         None, description="compute nabla_pp from the pinion mates instead (Eq 3.31)")
@@ -276,15 +312,16 @@ class PlateConfig(StrictModel):
     negative_preload_coast: NegativePreload = Field(
         default_factory=lambda: NegativePreload(torque=0.0),
         description="coast-ramp negative preload T_np: a threshold torque [Nm] or clicks")
-    transition_gain: float = Field(1.5, gt=0.0, description="transition preload gain T_pg [1]")
-    ramp_contact_radius_mm: float = Field(R_RR_MM, gt=0.0,
-                                          description="ramp-crosspin contact radius R_rr")
-    clutch_inner_radius_mm: float = Field(R_C1_MM, gt=0.0, description="clutch inner radius")
-    clutch_outer_radius_mm: float = Field(R_C2_MM, gt=0.0, description="clutch outer radius")
+    transition_gain: Bounded(0.0, 100.0, "1", lo_open=True) = Field(
+        1.5, description="transition preload gain T_pg [1]")
+    ramp_contact_radius_mm: RadiusMM = Field(
+        R_RR_MM, description="ramp-crosspin contact radius R_rr")
+    clutch_inner_radius_mm: RadiusMM = Field(R_C1_MM, description="clutch inner radius")
+    clutch_outer_radius_mm: RadiusMM = Field(R_C2_MM, description="clutch outer radius")
     clutch_friction: ClutchFrictionConfig = Field(
         default_factory=ClutchFrictionConfig, description="clutch friction law")
-    lag_time_constant: float = Field(0.05, gt=0.0,
-                                     description="locking lag time constant tau (Eq 3.52) [s]")
+    lag_time_constant: Bounded(1e-4, 10.0, "s") = Field(
+        0.05, description="locking lag time constant tau (Eq 3.52) [s]")
 
     @field_validator("ramp_angle_drive_deg", "ramp_angle_coast_deg")
     @classmethod
@@ -301,18 +338,23 @@ class PlateConfig(StrictModel):
     @model_validator(mode="after")
     def _consistent(self) -> PlateConfig:
         if self.preload_gradient is not None and self.pinion_mate_geometry is not None:
-            raise ValueError("give preload_gradient or pinion_mate_geometry, not both")
+            raise field_error("pinion_mate_geometry",
+                              "give preload_gradient or pinion_mate_geometry, not both")
         if self.clutch_inner_radius_mm >= self.clutch_outer_radius_mm:
-            raise ValueError(
+            raise field_error(
+                "clutch_inner_radius_mm",
                 "clutch_inner_radius_mm must be smaller than clutch_outer_radius_mm, got "
-                f"{self.clutch_inner_radius_mm:g} and {self.clutch_outer_radius_mm:g}")
+                f"{self.clutch_inner_radius_mm:g} and {self.clutch_outer_radius_mm:g}",
+                self.clutch_inner_radius_mm)
         p = self.params()
         g_pp = p.preload_gradient
         for side, g_r in zip(("drive", "coast"), p.gradients(), strict=True):
             if float(g_r) <= g_pp:
-                raise ValueError(
+                raise field_error(
+                    f"ramp_angle_{side}_deg",
                     f"ramp_angle_{side}_deg gives a ramp gradient {float(g_r):.3g} that does not "
-                    f"exceed the preload gradient {g_pp:.3g}; lower the ramp angle")
+                    f"exceed the preload gradient {g_pp:.3g}; lower the ramp angle",
+                    getattr(self, f"ramp_angle_{side}_deg"))
         return self
 
     # SI views -------------------------------------------------------------------------------
@@ -420,45 +462,46 @@ class ViscousConfig(StrictModel):
     """Viscous coupling between the output shafts, thesis Sec 3.5 (defaults: Table 3.10)."""
 
     type: Literal["viscous"] = "viscous"
-    shear_faces: int = Field(28, gt=0, description="number of shear surfaces z_s [1]")
-    base_viscosity_kSt: float = Field(300.0, gt=0.0,
-                                      description="kinematic viscosity at reference temperature")
-    reference_temperature_degC: float = Field(25.0, gt=-KELVIN,
-                                              description="theta_s0 of Eq 3.56")
-    plate_separation_mm: float = Field(0.13, gt=0.0, description="shear gap s_v")
-    geometry_factor: float = Field(0.86, gt=0.0, le=1.0,
-                                   description="shearing share of the face area K_a [1]")
-    temperature_viscosity_constant: float = Field(0.18, ge=0.0,
-                                                  description="A_sv of Eq 3.56 [1]")
-    critical_shear_rate_low: float = Field(50.0, gt=0.0,
-                                           description="gamma_b at the low temperature [1/s]")
-    critical_shear_rate_high: float = Field(200.0, gt=0.0,
-                                            description="gamma_b at the high temperature [1/s]")
-    critical_shear_temperature_low_degC: float = Field(25.0, gt=-KELVIN)
-    critical_shear_temperature_high_degC: float = Field(80.0, gt=-KELVIN)
-    shear_viscosity_slope: float = Field(-0.565, gt=-1.0, le=0.0,
-                                         description="m_sf of Eq 3.57 [1]")
-    density: float = Field(970.0, gt=0.0, description="fluid density rho_v [kg/m^3]")
-    fluid_mass: float = Field(0.043, gt=0.0, description="fluid mass m_s [kg]")
-    specific_heat: float = Field(1500.0, gt=0.0, description="fluid c_s [J/(kg K)]")
-    inner_radius_mm: float = Field(30.0, gt=0.0, description="inner shear radius R_i")
-    outer_radius_mm: float = Field(45.0, gt=0.0, description="outer shear radius R_o")
-    operating_temperature_degC: float = Field(
-        80.0, gt=-KELVIN, description="fluid temperature of the static model / initial state")
+    shear_faces: BoundedInt(1, 1000) = Field(28, description="number of shear surfaces z_s [1]")
+    base_viscosity_kSt: Bounded(1e-3, 1.0e4, "kSt", lo_open=True) = Field(
+        300.0, description="kinematic viscosity at reference temperature (above 0.001 kSt = "
+        "1 mm^2/s: Eq 3.56 takes log10 of the viscosity in mm^2/s)")
+    reference_temperature_degC: TemperatureDegC = Field(25.0, description="theta_s0 of Eq 3.56")
+    plate_separation_mm: Bounded(1e-3, 10.0, "mm") = Field(0.13, description="shear gap s_v")
+    geometry_factor: Bounded(0.0, 1.0, "1", lo_open=True) = Field(
+        0.86, description="shearing share of the face area K_a [1]")
+    temperature_viscosity_constant: Bounded(0.0, 10.0, "1") = Field(
+        0.18, description="A_sv of Eq 3.56 [1]")
+    critical_shear_rate_low: Bounded(1e-3, 1.0e6, "1/s") = Field(
+        50.0, description="gamma_b at the low temperature [1/s]")
+    critical_shear_rate_high: Bounded(1e-3, 1.0e6, "1/s") = Field(
+        200.0, description="gamma_b at the high temperature [1/s]")
+    critical_shear_temperature_low_degC: TemperatureDegC = Field(25.0)
+    critical_shear_temperature_high_degC: TemperatureDegC = Field(80.0)
+    shear_viscosity_slope: Bounded(-1.0, 0.0, "1", lo_open=True) = Field(
+        -0.565, description="m_sf of Eq 3.57 [1]")
+    density: Bounded(100.0, 5000.0, "kg/m^3") = Field(
+        970.0, description="fluid density rho_v [kg/m^3]")
+    fluid_mass: Bounded(1e-4, 10.0, "kg") = Field(0.043, description="fluid mass m_s [kg]")
+    specific_heat: Bounded(100.0, 1.0e4, "J/(kg K)") = Field(
+        1500.0, description="fluid c_s [J/(kg K)]")
+    inner_radius_mm: RadiusMM = Field(30.0, description="inner shear radius R_i")
+    outer_radius_mm: RadiusMM = Field(45.0, description="outer shear radius R_o")
+    operating_temperature_degC: TemperatureDegC = Field(
+        80.0, description="fluid temperature of the static model / initial state")
 
     @model_validator(mode="after")
     def _consistent(self) -> ViscousConfig:
         if self.inner_radius_mm >= self.outer_radius_mm:
-            raise ValueError(
+            raise field_error(
+                "inner_radius_mm",
                 "inner_radius_mm must be smaller than outer_radius_mm, got "
-                f"{self.inner_radius_mm:g} and {self.outer_radius_mm:g}")
+                f"{self.inner_radius_mm:g} and {self.outer_radius_mm:g}", self.inner_radius_mm)
         if self.critical_shear_temperature_low_degC >= self.critical_shear_temperature_high_degC:
-            raise ValueError("critical_shear_temperature_low_degC must be below "
-                             "critical_shear_temperature_high_degC")
-        if self.base_viscosity_kSt <= 1e-3:
-            raise ValueError(
-                "base_viscosity_kSt must exceed 0.001 kSt (1 mm^2/s): Eq 3.56 uses log10 of the "
-                f"viscosity in mm^2/s, got {self.base_viscosity_kSt:g}")
+            raise field_error("critical_shear_temperature_low_degC",
+                              "critical_shear_temperature_low_degC must be below "
+                              "critical_shear_temperature_high_degC",
+                              self.critical_shear_temperature_low_degC)
         return self
 
     def params(self) -> ViscousParams:
@@ -542,25 +585,31 @@ class ActiveConfig(StrictModel):
     """Hydraulic clutch with the pressure as a control input, thesis Sec 5.7 (Eq 5.18-5.20)."""
 
     type: Literal["active"] = "active"
-    piston_area: float = Field(1.5e-3, gt=0.0, description="hydraulic piston area H_a [m^2]")
+    piston_area: Bounded(1e-6, 0.1, "m^2") = Field(
+        1.5e-3, description="hydraulic piston area H_a [m^2]")
     friction_faces: EvenFaces = Field(12, description="number of friction faces z_f [1]")
-    clutch_inner_radius_mm: float = Field(R_C1_MM, gt=0.0, description="clutch inner radius")
-    clutch_outer_radius_mm: float = Field(R_C2_MM, gt=0.0, description="clutch outer radius")
+    clutch_inner_radius_mm: RadiusMM = Field(R_C1_MM, description="clutch inner radius")
+    clutch_outer_radius_mm: RadiusMM = Field(R_C2_MM, description="clutch outer radius")
     clutch_friction: ClutchFrictionConfig = Field(default_factory=ClutchFrictionConfig,
                                                   description="clutch friction law")
-    pressure_min_bar: float = Field(0.0, ge=0.0, description="lowest clutch pressure")
-    pressure_max_bar: float = Field(200.0, gt=0.0,
-                                    description="highest clutch pressure H_pmax (Eq 5.20)")
+    pressure_min_bar: Bounded(0.0, 1000.0, "bar") = Field(
+        0.0, description="lowest clutch pressure")
+    pressure_max_bar: Bounded(0.0, 1000.0, "bar", lo_open=True) = Field(
+        200.0, description="highest clutch pressure H_pmax (Eq 5.20)")
 
     @model_validator(mode="after")
     def _consistent(self) -> ActiveConfig:
         if self.clutch_inner_radius_mm >= self.clutch_outer_radius_mm:
-            raise ValueError(
+            raise field_error(
+                "clutch_inner_radius_mm",
                 "clutch_inner_radius_mm must be smaller than clutch_outer_radius_mm, got "
-                f"{self.clutch_inner_radius_mm:g} and {self.clutch_outer_radius_mm:g}")
+                f"{self.clutch_inner_radius_mm:g} and {self.clutch_outer_radius_mm:g}",
+                self.clutch_inner_radius_mm)
         if self.pressure_min_bar >= self.pressure_max_bar:
-            raise ValueError("pressure_min_bar must be below pressure_max_bar, got "
-                             f"{self.pressure_min_bar:g} and {self.pressure_max_bar:g}")
+            raise field_error("pressure_min_bar",
+                              "pressure_min_bar must be below pressure_max_bar, got "
+                              f"{self.pressure_min_bar:g} and {self.pressure_max_bar:g}",
+                              self.pressure_min_bar)
         return self
 
     @property

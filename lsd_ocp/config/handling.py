@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, Speed, StrictModel, field_error
 
 
 class PhasePoint(StrictModel):
@@ -21,12 +21,14 @@ class PhasePoint(StrictModel):
     """
 
     name: str
-    ax_fraction: float | None = Field(
-        None, ge=-1.0, le=1.0, description="ax as a fraction of the envelope's extreme ax [-]"
+    ax_fraction: Bounded(-1.0, 1.0, "1") | None = Field(
+        None, description="ax as a fraction of the envelope's extreme ax [-]"
     )
-    ax: float | None = Field(None, description="absolute longitudinal acceleration [m/s^2]")
-    ay_fraction: float = Field(
-        0.9, gt=0.0, le=1.0, description="ay as a fraction of the envelope edge at that ax [-]"
+    ax: Bounded(-100.0, 100.0, "m/s^2") | None = Field(
+        None, description="absolute longitudinal acceleration [m/s^2]"
+    )
+    ay_fraction: Bounded(0.0, 1.0, "1", lo_open=True) = Field(
+        0.9, description="ay as a fraction of the envelope edge at that ax [-]"
     )
 
     @model_validator(mode="after")
@@ -57,12 +59,12 @@ class Weights(StrictModel):
     """
 
     schedule: Literal["linear", "constant"] = "linear"
-    ws_min: float = Field(0.0, ge=0.0, le=1.0, description="Ws at ay = 0 [-]")
-    ws_max: float = Field(1.0, ge=0.0, le=1.0, description="Ws at the envelope edge [-]")
-    stability_scale: PositiveFloat = Field(
+    ws_min: Bounded(0.0, 1.0, "1") = Field(0.0, description="Ws at ay = 0 [-]")
+    ws_max: Bounded(0.0, 1.0, "1") = Field(1.0, description="Ws at the envelope edge [-]")
+    stability_scale: Bounded(1e-6, 1e6, "1/s") = Field(
         1.0, description="divides lambda_max in J [1/s]; 1 reproduces Eq 6.37 as printed"
     )
-    agility_scale: PositiveFloat = Field(
+    agility_scale: Bounded(1e-6, 1e6, "1") = Field(
         1.0, description="divides the normalised bandwidth in J [-]; 1 reproduces Eq 6.37"
     )
 
@@ -70,53 +72,54 @@ class Weights(StrictModel):
 class BodePoint(StrictModel):
     """A point at which the steer -> yaw-rate frequency response is plotted (Figs 6.14-6.15)."""
 
-    speed: PositiveFloat = Field(description="[m/s]")
-    ax: float = Field(description="[m/s^2]")
-    ay: float = Field(ge=0.0, description="[m/s^2]")
+    speed: Speed = Field(description="[m/s]")
+    ax: Bounded(-100.0, 100.0, "m/s^2") = Field(description="[m/s^2]")
+    ay: Bounded(0.0, 100.0, "m/s^2") = Field(description="[m/s^2]")
 
 
 class HandlingSettings(StrictModel):
     """How the handling maps inside the GG envelope are computed (Chapter 6)."""
 
-    grid_step: PositiveFloat = Field(
-        0.2, le=5.0, description="spacing of the (ax, ay) feasibility grid [m/s^2] (Sec 6.3.2)"
+    grid_step: Bounded(0.01, 5.0, "m/s^2") = Field(
+        0.2, description="spacing of the (ax, ay) feasibility grid [m/s^2] (Sec 6.3.2)"
     )
-    speeds: list[PositiveFloat] | None = Field(
+    speeds: list[Speed] | None = Field(
         None, description="speeds of the maps [m/s]; default: the gg speeds"
     )
-    edge_margin: float = Field(
-        0.0, ge=0.0, description="grid points closer than this to the envelope edge are skipped "
-        "[m/s^2]"
+    edge_margin: Bounded(0.0, 100.0, "m/s^2") = Field(
+        0.0, description="grid points closer than this to the envelope edge are skipped [m/s^2]"
     )
-    freq_min: PositiveFloat = Field(0.01, description="lowest frequency of the Bode grid [Hz]")
-    freq_max: PositiveFloat = Field(50.0, description="highest frequency of the Bode grid [Hz]")
-    freq_points: int = Field(200, ge=20, description="points of the log frequency grid")
+    freq_min: Bounded(1e-4, 1e4, "Hz") = Field(
+        0.01, description="lowest frequency of the Bode grid [Hz]"
+    )
+    freq_max: Bounded(1e-4, 1e4, "Hz") = Field(
+        50.0, description="highest frequency of the Bode grid [Hz]"
+    )
+    freq_points: BoundedInt(20, 100_000) = Field(
+        200, description="points of the log frequency grid"
+    )
     phases: list[PhasePoint] = Field(default_factory=_default_phases, min_length=1)
-    phase_speeds: list[PositiveFloat] = Field(
+    phase_speeds: list[Speed] = Field(
         default_factory=lambda: [20.0, 60.0], description="speeds of Tables 6.6-6.7 [m/s]"
     )
     weights: Weights = Field(default_factory=Weights)
-    pressure_levels: int = Field(
-        9, ge=3, description="clutch-pressure levels searched per point by the handling-optimal "
-        "active LSD before the golden-section refinement"
+    pressure_levels: BoundedInt(3, 1000) = Field(
+        9,
+        description="clutch-pressure levels searched per point by the handling-optimal "
+        "active LSD before the golden-section refinement",
     )
     bode_points: list[BodePoint] = Field(default_factory=list)
-    max_sideslip_deg: PositiveFloat = Field(
-        8.0, lt=45.0, description="beta_max of the feasibility NLP [deg] (as gg)"
+    max_sideslip_deg: Bounded(0.0, 45.0, "deg", lo_open=True, hi_open=True) = Field(
+        8.0, description="beta_max of the feasibility NLP [deg] (as gg)"
     )
-
-    @field_validator("grid_step")
-    @classmethod
-    def _finite(cls, v: float) -> float:
-        if not math.isfinite(v):
-            raise ValueError(f"must be a finite positive number of m/s^2, got {v}")
-        return v
 
     @model_validator(mode="after")
     def _freqs(self) -> HandlingSettings:
         if self.freq_max <= self.freq_min:
-            raise ValueError(
-                f"freq_max ({self.freq_max} Hz) must exceed freq_min ({self.freq_min} Hz)"
+            raise field_error(
+                "freq_max",
+                f"freq_max ({self.freq_max} Hz) must exceed freq_min ({self.freq_min} Hz)",
+                self.freq_max,
             )
         return self
 

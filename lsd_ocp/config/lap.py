@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from lsd_ocp.config._base import IncreasingSpeeds, PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, IncreasingSpeeds, Speed, StrictModel
 from lsd_ocp.config.car import CarConfig
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track import TrackSource
@@ -25,11 +25,12 @@ class QSSLapSettings(StrictModel):
         description="speeds of the GG-V map used along the lap [m/s]; default: 10 m/s up to "
         "98 % of the rev-limited top speed, in 7 steps",
     )
-    points: int = Field(37, ge=9, description="boundary points per envelope of the lap's map")
-    start_speed: PositiveFloat | None = Field(
+    points: BoundedInt(9, 1441) = Field(
+        37, description="boundary points per envelope of the lap's map"
+    )
+    start_speed: Speed | None = Field(
         None, description="open tracks: speed at the start [m/s]; default: the cornering limit"
     )
-
 
 
 class LapConfig(StrictModel):
@@ -40,8 +41,8 @@ class LapConfig(StrictModel):
     vehicle: CarConfig
     method: Literal["qss", "transient"] = Field("qss", description="QSS (Sec 5.3) or transient")
     source: TrackSource
-    friction: PositiveFloat = Field(
-        1.0, le=2.0, description="road friction scale lambda_mu (Sec 7.3.1) [-]"
+    friction: Bounded(0.05, 2.0, "1") = Field(
+        1.0, description="road friction scale lambda_mu (Sec 7.3.1) [-]"
     )
     qss: QSSLapSettings = Field(default_factory=QSSLapSettings)
     transient: TransientSettings = Field(default_factory=TransientSettings)

@@ -15,7 +15,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, Speed, StrictModel, field_error
 from lsd_ocp.config.car import CarConfig
 from lsd_ocp.config.track import TrackSource
 
@@ -26,10 +26,12 @@ class SpeedProfile(StrictModel):
     (thesis Sec 5.3), as a function of the distance travelled."""
 
     kind: Literal["time", "qss_lap"] = "time"
-    time: list[float] | None = Field(None, description="breakpoints [s], increasing, from 0")
-    speed: list[PositiveFloat] | None = Field(None, description="target speeds [m/s]")
-    map_points: int = Field(25, ge=9, description="qss_lap: boundary points per envelope")
-    map_speeds: list[PositiveFloat] | None = Field(
+    time: list[Bounded(0.0, 1.0e5, "s")] | None = Field(
+        None, max_length=100_000, description="breakpoints [s], increasing, from 0"
+    )
+    speed: list[Speed] | None = Field(None, max_length=100_000, description="target speeds [m/s]")
+    map_points: BoundedInt(9, 1441) = Field(25, description="qss_lap: boundary points per envelope")
+    map_speeds: list[Speed] | None = Field(
         None, description="qss_lap: speeds of the GG-V map [m/s] (default as lsd-ocp lap)"
     )
 
@@ -39,13 +41,16 @@ class SpeedProfile(StrictModel):
             if not self.time or not self.speed:
                 raise ValueError("kind 'time' needs both 'time' and 'speed' lists")
             if len(self.time) != len(self.speed):
-                raise ValueError(
-                    f"'time' has {len(self.time)} values but 'speed' has {len(self.speed)}"
+                raise field_error(
+                    "speed",
+                    f"'time' has {len(self.time)} values but 'speed' has {len(self.speed)}",
                 )
             if self.time[0] != 0.0:
-                raise ValueError(f"'time' must start at 0 s, got {self.time[0]}")
+                raise field_error(
+                    ("time", 0), f"'time' must start at 0 s, got {self.time[0]}", self.time[0]
+                )
             if any(b <= a for a, b in itertools.pairwise(self.time)):
-                raise ValueError("'time' must be strictly increasing")
+                raise field_error("time", "'time' must be strictly increasing")
         elif self.time is not None or self.speed is not None:
             raise ValueError("kind 'qss_lap' takes no 'time'/'speed' lists")
         return self
@@ -61,29 +66,32 @@ class DriverSettings(StrictModel):
     (lsd-ocp default; the thesis cites Sharp's model without gains).
     """
 
-    preview_times: list[PositiveFloat] = Field(
+    preview_times: list[Bounded(1e-3, 100.0, "s")] = Field(
         default_factory=lambda: [0.6], min_length=1, description="t_i [s]"
     )
-    preview_weights: list[PositiveFloat] = Field(
+    preview_weights: list[Bounded(1e-6, 100.0, "1")] = Field(
         default_factory=lambda: [1.0], min_length=1, description="w_i [-]"
     )
-    min_preview: PositiveFloat = Field(4.0, description="shortest preview distance [m]")
-    heading_gain: float = Field(0.0, ge=0.0, description="K_psi [rad/rad]")
-    speed_kp: PositiveFloat = Field(1.0, description="K_vp of Eq 4.48 [1/(m/s)]")
-    speed_ki: float = Field(1.0, ge=0.0, description="K_vi of Eq 4.48 [1/m]")
-    slip_limit: PositiveFloat = Field(
-        0.12, le=1.0, description="kappa_nl of Eq 4.49, largest slip ratio the driver uses [-]"
+    min_preview: Bounded(0.01, 1000.0, "m") = Field(
+        4.0, description="shortest preview distance [m]"
     )
-    slip_gain: PositiveFloat = Field(
+    heading_gain: Bounded(0.0, 100.0, "rad/rad") = Field(0.0, description="K_psi [rad/rad]")
+    speed_kp: Bounded(1e-6, 1000.0, "1/(m/s)") = Field(1.0, description="K_vp of Eq 4.48 [1/(m/s)]")
+    speed_ki: Bounded(0.0, 1000.0, "1/m") = Field(1.0, description="K_vi of Eq 4.48 [1/m]")
+    slip_limit: Bounded(0.0, 1.0, "1", lo_open=True) = Field(
+        0.12, description="kappa_nl of Eq 4.49, largest slip ratio the driver uses [-]"
+    )
+    slip_gain: Bounded(1e-3, 1.0e6, "1") = Field(
         100.0, description="gain of the saturation step of Eq 4.49 [-] (see docs/handling.md)"
     )
 
     @model_validator(mode="after")
     def _lengths(self) -> DriverSettings:
         if len(self.preview_times) != len(self.preview_weights):
-            raise ValueError(
+            raise field_error(
+                "preview_weights",
                 f"preview_times has {len(self.preview_times)} values but preview_weights has "
-                f"{len(self.preview_weights)}"
+                f"{len(self.preview_weights)}",
             )
         return self
 
@@ -94,19 +102,20 @@ class SimSettings(StrictModel):
     integrator: Literal["idas"] = Field(
         "idas", description="CasADi DAE integrator (the load-transfer loop is algebraic)"
     )
-    step: PositiveFloat = Field(
-        0.01, le=0.1, description="driver sample time (zero-order hold) [s]"
+    step: Bounded(1e-5, 0.1, "s") = Field(
+        0.01, description="driver sample time (zero-order hold) [s]"
     )
-    linearise_every: PositiveFloat = Field(0.1, description="linearisation interval [s] "
-                                           "(Sec 6.3.2: 0.1 s)")
-    duration: PositiveFloat | None = Field(
+    linearise_every: Bounded(1e-3, 100.0, "s") = Field(
+        0.1, description="linearisation interval [s] (Sec 6.3.2: 0.1 s)"
+    )
+    duration: Bounded(1e-3, 1.0e5, "s") | None = Field(
         None, description="[s]; default: the end of the time profile, or one lap"
     )
-    check_times: list[float] = Field(
+    check_times: list[Bounded(0.0, 1.0e5, "s")] = Field(
         default_factory=list, description="times at which the run is compared with QSS trims [s]"
     )
-    rtol: PositiveFloat = Field(1e-6, description="integrator relative tolerance")
-    atol: PositiveFloat = Field(1e-6, description="integrator absolute tolerance")
+    rtol: Bounded(1e-14, 0.1, "1") = Field(1e-6, description="integrator relative tolerance")
+    atol: Bounded(1e-14, 1.0, "1") = Field(1e-6, description="integrator absolute tolerance")
 
 
 class Manoeuvre(StrictModel):
@@ -117,12 +126,12 @@ class Manoeuvre(StrictModel):
     vehicle: CarConfig
     path: TrackSource
     speed: SpeedProfile
-    start_speed: PositiveFloat | None = Field(
+    start_speed: Speed | None = Field(
         None, description="initial speed [m/s]; default: the first target speed"
     )
-    friction: PositiveFloat = Field(1.0, le=2.0, description="road friction scale lambda_mu")
-    clutch_pressure_bar: float = Field(
-        0.0, ge=0.0, le=200.0, description="active LSD only: constant clutch pressure [bar]"
+    friction: Bounded(0.05, 2.0, "1") = Field(1.0, description="road friction scale lambda_mu")
+    clutch_pressure_bar: Bounded(0.0, 200.0, "bar") = Field(
+        0.0, description="active LSD only: constant clutch pressure [bar]"
     )
     driver: DriverSettings = Field(default_factory=DriverSettings)
     sim: SimSettings = Field(default_factory=SimSettings)

@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from lsd_ocp.config._base import PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, StrictModel
 
 #: Mesh steps [m] of ``mesh_sequence: auto`` for open tracks (False) and closed circuits (True):
 #: the coarsest is solved cold from the guess, each finer one warm-started from the previous
@@ -28,16 +28,20 @@ DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
 class IpoptSettings(StrictModel):
     """IPOPT options used by the transient solve (exact Hessian always)."""
 
-    max_iter: int = Field(3000, ge=1, description="iteration limit")
-    tol: PositiveFloat = Field(1e-6, description="IPOPT convergence tolerance (scaled NLP error)")
-    acceptable_tol: PositiveFloat = Field(1e-4, description="IPOPT 'acceptable' tolerance")
-    acceptable_obj_change_tol: PositiveFloat = Field(
+    max_iter: BoundedInt(1, 1_000_000) = Field(3000, description="iteration limit")
+    tol: Bounded(1e-14, 1.0, "1") = Field(
+        1e-6, description="IPOPT convergence tolerance (scaled NLP error)"
+    )
+    acceptable_tol: Bounded(1e-14, 1.0e3, "1") = Field(
+        1e-4, description="IPOPT 'acceptable' tolerance"
+    )
+    acceptable_obj_change_tol: Bounded(1e-14, 1.0e20, "1") = Field(
         1e-6,
         description="IPOPT stops at an 'acceptable' point only once the relative objective "
         "change per iteration is below this (IPOPT's default 1e20 let a warm-started 0.5 m "
         "bend stop 2 % above its optimum)",
     )
-    warm_start_mu_init: PositiveFloat = Field(
+    warm_start_mu_init: Bounded(1e-14, 1.0e3, "1") = Field(
         1e-8,
         description="initial barrier parameter of a primal-dual warm start (the finer mesh of "
         "a mesh sequence, the optimal or passive LSD after the locked axle, homotopy steps; "
@@ -58,19 +62,19 @@ class IpoptSettings(StrictModel):
         description="absolute path of the HSL library (libhsl.so / libcoinhsl.so) that IPOPT "
         "loads for the ma* linear solvers; default: IPOPT's search of the library path",
     )
-    print_level: int = Field(0, ge=0, le=12, description="IPOPT print level")
+    print_level: BoundedInt(0, 12) = Field(0, description="IPOPT print level")
     print_timing_statistics: bool = Field(False, description="IPOPT timing table at the end")
 
 
 class TransientSettings(StrictModel):
     """The transient minimum-time problem (direct collocation in the distance domain)."""
 
-    step: PositiveFloat | None = Field(
+    step: Bounded(0.01, 100.0, "m") | None = Field(
         None,
         description="mesh step along the centreline [m]; default 0.5 m on open tracks "
         "(manoeuvres) and 3 m on closed circuits",
     )
-    degree: int = Field(3, ge=1, le=9, description="collocation polynomial degree")
+    degree: BoundedInt(1, 9) = Field(3, description="collocation polynomial degree")
     scheme: Literal["radau", "legendre"] = Field(
         "radau", description="collocation points (Radau IIA is L-stable: stiff wheel dynamics)"
     )
@@ -80,17 +84,17 @@ class TransientSettings(StrictModel):
         "locked -> exact locked axle, anything else -> passive model with its lag); "
         "'optimal' makes the bias magnitude a control (Eq 7.13-7.14)",
     )
-    max_bias: PositiveFloat = Field(
+    max_bias: Bounded(1.0, 1.0e6, "Nm") = Field(
         4000.0,
         description="optimal mode: upper bound of |T_bias| = |T_left - T_right| [Nm] "
         "(lsd-ocp default, above any bias the driven tyres can react)",
     )
-    max_wheel_torque: PositiveFloat = Field(
+    max_wheel_torque: Bounded(1.0, 1.0e6, "Nm") = Field(
         15000.0,
         description="|gamma_t| bound [Nm] (lsd-ocp default; only keeps iterates finite, the "
         "tyres and the power limit are the real limits)",
     )
-    min_speed: PositiveFloat = Field(
+    min_speed: Bounded(0.1, 100.0, "m/s") = Field(
         5.0, description="lower bound of U [m/s] (the model assumes forward driving)"
     )
     initial: Literal["free", "given"] = Field(
@@ -99,10 +103,12 @@ class TransientSettings(StrictModel):
         "the loads start at their quasi-static values; 'given' also fixes U = initial_speed, "
         "V = r = psi = 0 and n = initial_offset",
     )
-    initial_speed: PositiveFloat | None = Field(
+    initial_speed: Bounded(0.1, 150.0, "m/s") | None = Field(
         None, description="'given' start: U(0) [m/s]; default: the initial guess's start speed"
     )
-    initial_offset: float = Field(0.0, description="'given' start: n(0) [m], + right")
+    initial_offset: Bounded(-100.0, 100.0, "m") = Field(
+        0.0, description="'given' start: n(0) [m], + right"
+    )
     guess: Literal["qss", "qss_line", "simple"] = Field(
         "qss",
         description="initial guess: the QSS lap over the car's GG-V map on the centreline "
@@ -122,32 +128,31 @@ class TransientSettings(StrictModel):
         "ocp/problem.py stick_slip_bias); 'tanh' the regularised Coulomb law -T_cap "
         "tanh(dw / eps_dw), whose stiffness made IPOPT take 5-10x more iterations (docs/ocp.md)",
     )
-    eps_dw: PositiveFloat = Field(
+    eps_dw: Bounded(1e-6, 100.0, "rad/s") = Field(
         0.05,
         description="clutch_law 'tanh', optimal mode: width of the sign law T_bias = -T_mag "
         "tanh(dw / eps_dw) "
         "[rad/s] (Eq 7.14; as models/smooth.py EPS_DW)",
     )
-    homotopy_eps_dw: list[PositiveFloat] = Field(
+    homotopy_eps_dw: list[Bounded(1e-6, 100.0, "rad/s")] = Field(
         default_factory=list,
         description="optimal mode: wider eps_dw values [rad/s] solved first, each warm-starting "
         "the next (empty: solve at eps_dw directly)",
     )
-    homotopy_friction: list[PositiveFloat] = Field(
+    homotopy_friction: list[Bounded(0.05, 2.0, "1")] = Field(
         default_factory=list,
         description="road friction scales solved before the target one, each warm-starting the "
         "next (empty: none)",
     )
-    regularisation: float = Field(
+    regularisation: Bounded(0.0, 1000.0, "1") = Field(
         1e-4,
-        ge=0.0,
         description="weight of the mean squared scaled control rates added to the normalised "
         "lap time (damps chattering of the rate controls; 0 disables)",
     )
-    nominal_time: PositiveFloat | None = Field(
+    nominal_time: Bounded(1e-3, 1.0e5, "s") | None = Field(
         None, description="time that normalises the objective [s]; default: the guess's time"
     )
-    mesh_sequence: list[PositiveFloat] | Literal["auto"] = Field(
+    mesh_sequence: list[Bounded(0.01, 1000.0, "m")] | Literal["auto"] = Field(
         "auto",
         description="coarser mesh steps [m] solved first, each solution and its multipliers "
         "interpolated onto the next mesh as a primal-dual warm start (ocp/warm.py); 'auto': "
@@ -163,8 +168,8 @@ class TransientSettings(StrictModel):
         "expands the whole NLP to one SX graph (fast, but build time and memory grow with the "
         "mesh); 'auto' is 'jit' when a C compiler is found, else 'virtual' (docs/ocp.md)",
     )
-    threads: int = Field(
-        1, ge=1, le=64,
+    threads: BoundedInt(1, 64) = Field(
+        1,
         description="threads that evaluate the mapped point model (IPOPT and MUMPS stay "
         "serial); more than 1 helps only when cores are free",
     )

@@ -28,7 +28,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from lsd_ocp import track as _track
-from lsd_ocp.config._base import FilePath, NonNegativeFloat, PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, FilePath, StrictModel, field_error
 from lsd_ocp.track import Track
 
 __all__ = [
@@ -52,13 +52,13 @@ def _existing(path: Path) -> Path:
 class _Widths(StrictModel):
     """Constant widths: ``width`` (total, split equally) or ``width_left`` and ``width_right``."""
 
-    width: PositiveFloat | None = Field(
+    width: Bounded(1.0, 200.0, "m") | None = Field(
         None, description="total track width [m], split equally left and right"
     )
-    width_left: PositiveFloat | None = Field(
+    width_left: Bounded(0.2, 100.0, "m") | None = Field(
         None, description="centreline to left edge t_l [m] (thesis Eq 7.15-7.16)"
     )
-    width_right: PositiveFloat | None = Field(
+    width_right: Bounded(0.2, 100.0, "m") | None = Field(
         None, description="centreline to right edge t_r [m] (thesis Eq 7.15-7.16)"
     )
 
@@ -88,11 +88,11 @@ class CsvSource(StrictModel):
     file: FilePath = Field(description="the centreline CSV (path relative to the YAML file)")
     closed: bool = Field(True, description="the file holds a closed loop stored open")
     reverse: bool = Field(False, description="drive the track in the opposite direction")
-    smoothing: NonNegativeFloat = Field(
+    smoothing: Bounded(0.0, 1000.0, "m") = Field(
         _track.CSV_SMOOTHING,
         description="smoothing-spline wavelength [m] whose wiggles are halved; 0 interpolates",
     )
-    step: PositiveFloat = Field(_track.DEFAULT_STEP, description="output grid step [m]")
+    step: Bounded(0.01, 100.0, "m") = Field(_track.DEFAULT_STEP, description="output grid step [m]")
     allow_self_crossing: bool = Field(
         False, description="accept a centreline that crosses itself (figure-of-eight circuit)"
     )
@@ -118,8 +118,8 @@ class CsvSource(StrictModel):
 class Arc(StrictModel):
     """A circular arc: ``radius`` [m], ``angle_deg`` [deg] and ``direction``."""
 
-    radius: PositiveFloat = Field(description="radius of the centreline [m]")
-    angle_deg: Annotated[float, Field(gt=0.0, le=3600.0)] = Field(
+    radius: Bounded(1.0, 1.0e5, "m") = Field(description="radius of the centreline [m]")
+    angle_deg: Bounded(0.0, 3600.0, "deg", lo_open=True) = Field(
         description="angle turned [deg], up to ten full turns"
     )
     direction: Literal["left", "right"] = Field(description="turn direction")
@@ -133,7 +133,9 @@ class Arc(StrictModel):
 class SegmentSpec(StrictModel):
     """One piece: ``{straight: LENGTH}`` or ``{arc: {radius, angle_deg, direction}}``."""
 
-    straight: PositiveFloat | None = Field(None, description="length of a straight [m]")
+    straight: Bounded(1e-3, 1.0e5, "m") | None = Field(
+        None, description="length of a straight [m]"
+    )
     arc: Arc | None = Field(None, description="a circular arc")
 
     @model_validator(mode="after")
@@ -158,16 +160,16 @@ class SegmentsSource(_Widths):
     type: Literal["segments"]
     segments: list[SegmentSpec] = Field(min_length=1, description="the pieces, in driving order")
     closed: bool = Field(False, description="the pieces form a loop (checked)")
-    transition: NonNegativeFloat = Field(
+    transition: Bounded(0.0, 1.0e4, "m") = Field(
         0.0,
         description="clothoid easing length [m]: curvature steps become linear ramps of this "
         "length centred on each joint (0: exact steps)",
     )
-    step: PositiveFloat = Field(_track.DEFAULT_STEP, description="output grid step [m]")
-    closure_tolerance: PositiveFloat = Field(
+    step: Bounded(0.01, 100.0, "m") = Field(_track.DEFAULT_STEP, description="output grid step [m]")
+    closure_tolerance: Bounded(1e-6, 1000.0, "m") = Field(
         _track.CLOSURE_TOLERANCE, description="closed loops: largest end-to-start gap [m]"
     )
-    closure_tolerance_deg: PositiveFloat = Field(
+    closure_tolerance_deg: Bounded(1e-6, 180.0, "deg") = Field(
         math.degrees(_track.CLOSURE_TOLERANCE_ANGLE),
         description="closed loops: largest heading mismatch [deg] from a multiple of 360",
     )
@@ -177,9 +179,11 @@ class SegmentsSource(_Widths):
     def _transition_fits(self) -> SegmentsSource:
         shortest = min(self._pieces(), key=lambda p: p.length)
         if self.transition > shortest.length:
-            raise ValueError(
+            raise field_error(
+                "transition",
                 f"transition {self.transition:g} m is longer than the shortest segment "
-                f"({shortest.length:g} m)"
+                f"({shortest.length:g} m)",
+                self.transition,
             )
         return self
 
@@ -212,11 +216,11 @@ class SegmentsSource(_Widths):
 class LoggedFilter(StrictModel):
     """Chebyshev type II low-pass filter, applied forwards and backwards along the distance."""
 
-    order: int = Field(_track.LOGGED_FILTER_ORDER, ge=1, le=12, description="filter order")
-    attenuation_db: PositiveFloat = Field(
+    order: BoundedInt(1, 12) = Field(_track.LOGGED_FILTER_ORDER, description="filter order")
+    attenuation_db: Bounded(1.0, 200.0, "dB") = Field(
         _track.LOGGED_ATTENUATION_DB, description="minimum stopband attenuation [dB]"
     )
-    stopband_wavelength: PositiveFloat = Field(
+    stopband_wavelength: Bounded(0.1, 1.0e4, "m") = Field(
         _track.LOGGED_STOPBAND_WAVELENGTH,
         description="stopband edge as a wavelength along the track [m]; shorter features "
         "are removed",
@@ -233,7 +237,7 @@ class LoggedSource(_Widths):
     type: Literal["logged"]
     file: FilePath = Field(description="the log CSV (path relative to the YAML file)")
     closed: bool = Field(False, description="the log covers exactly one closed lap")
-    step: PositiveFloat = Field(_track.DEFAULT_STEP, description="output grid step [m]")
+    step: Bounded(0.01, 100.0, "m") = Field(_track.DEFAULT_STEP, description="output grid step [m]")
     ay_positive: Literal["right", "left"] = Field(
         "right", description="direction of positive lateral acceleration in the log (SAE: right)"
     )

@@ -23,8 +23,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, PrivateAttr, field_validator, model_validator
 
-from lsd_ocp.config._base import FilePath, StrictModel
-from lsd_ocp.models.tir import SCALING_NAMES, TirData, TirError, read_tir
+from lsd_ocp.config._base import Bounded, FilePath, StrictModel, field_error
+from lsd_ocp.models.tir import SCALING_NAMES, TirData, read_tir
 
 __all__ = ["MFTyreConfig", "SimplifiedTyreConfig", "TyreConfig", "describe_tyre"]
 
@@ -42,21 +42,45 @@ class SimplifiedTyreConfig(StrictModel):
     """
 
     model: Literal["simplified"]
-    Fz0: float = Field(gt=0.0, description="reference load F_z0 where dfz = 0 (F.4), N")
-    pKx1: float = Field(gt=0.0, description="longitudinal slip stiffness Kx/Fz at Fz0 (F.5), -")
-    pKx3: float = Field(description="exponent of Kx/Fz with dfz (F.5), -")
-    pKy1: float = Field(gt=0.0, description="maximum cornering stiffness Ky/Fz0 (F.10), 1/rad")
-    pKy2: float = Field(gt=0.0, description="load, in units of Fz0, of maximum Ky (F.10), -")
-    pCx1: float = Field(gt=0.0, le=2.0, description="longitudinal shape factor C_x (F.8), -")
-    pCy1: float = Field(gt=0.0, le=2.0, description="lateral shape factor C_y (F.13), -")
-    pDx1: float = Field(gt=0.0, description="longitudinal peak friction at Fz0 (F.7), -")
-    pDy1: float = Field(gt=0.0, description="lateral peak friction at Fz0 (F.12), -")
-    pDx2: float = Field(description="change of longitudinal peak friction with dfz (F.7), -")
-    pDy2: float = Field(description="change of lateral peak friction with dfz (F.12), -")
-    pEx1: float = Field(le=1.0, description="longitudinal curvature factor E_x (F.6), -")
-    pEy1: float = Field(le=1.0, description="lateral curvature factor E_y (F.11), -")
-    lambda_mu_x: float = Field(1.0, gt=0.0, description="longitudinal friction scale (F.7), -")
-    lambda_mu_y: float = Field(1.0, gt=0.0, description="lateral friction scale (F.12), -")
+    Fz0: Bounded(100.0, 1.0e5, "N") = Field(
+        description="reference load F_z0 where dfz = 0 (F.4), N"
+    )
+    pKx1: Bounded(0.0, 1000.0, "1", lo_open=True) = Field(
+        description="longitudinal slip stiffness Kx/Fz at Fz0 (F.5), -"
+    )
+    pKx3: Bounded(-10.0, 10.0, "1") = Field(description="exponent of Kx/Fz with dfz (F.5), -")
+    pKy1: Bounded(0.0, 1000.0, "1/rad", lo_open=True) = Field(
+        description="maximum cornering stiffness Ky/Fz0 (F.10), 1/rad"
+    )
+    pKy2: Bounded(0.0, 100.0, "1", lo_open=True) = Field(
+        description="load, in units of Fz0, of maximum Ky (F.10), -"
+    )
+    pCx1: Bounded(0.0, 2.0, "1", lo_open=True) = Field(
+        description="longitudinal shape factor C_x (F.8), -"
+    )
+    pCy1: Bounded(0.0, 2.0, "1", lo_open=True) = Field(
+        description="lateral shape factor C_y (F.13), -"
+    )
+    pDx1: Bounded(0.0, 5.0, "1", lo_open=True) = Field(
+        description="longitudinal peak friction at Fz0 (F.7), -"
+    )
+    pDy1: Bounded(0.0, 5.0, "1", lo_open=True) = Field(
+        description="lateral peak friction at Fz0 (F.12), -"
+    )
+    pDx2: Bounded(-5.0, 5.0, "1") = Field(
+        description="change of longitudinal peak friction with dfz (F.7), -"
+    )
+    pDy2: Bounded(-5.0, 5.0, "1") = Field(
+        description="change of lateral peak friction with dfz (F.12), -"
+    )
+    pEx1: Bounded(-10.0, 1.0, "1") = Field(description="longitudinal curvature factor E_x (F.6), -")
+    pEy1: Bounded(-10.0, 1.0, "1") = Field(description="lateral curvature factor E_y (F.11), -")
+    lambda_mu_x: Bounded(0.0, 10.0, "1", lo_open=True) = Field(
+        1.0, description="longitudinal friction scale (F.7), -"
+    )
+    lambda_mu_y: Bounded(0.0, 10.0, "1", lo_open=True) = Field(
+        1.0, description="lateral friction scale (F.12), -"
+    )
 
     @model_validator(mode="after")
     def _friction_stays_positive(self) -> SimplifiedTyreConfig:
@@ -64,9 +88,11 @@ class SimplifiedTyreConfig(StrictModel):
             for dfz in _DFZ_CHECK:
                 mu = d1 + d2 * dfz
                 if mu <= 0.0:
-                    raise ValueError(
+                    raise field_error(
+                        f"pD{axis}2",
                         f"pD{axis}1 + pD{axis}2*dfz must stay positive for loads from 0 to "
-                        f"3*Fz0 (dfz from -1 to 2), got {mu:.3g} at dfz = {dfz:g}"
+                        f"3*Fz0 (dfz from -1 to 2), got {mu:.3g} at dfz = {dfz:g}",
+                        d2,
                     )
         return self
 
@@ -84,8 +110,11 @@ class MFTyreConfig(StrictModel):
 
     model: Literal["mf"]
     tir: FilePath = Field(description="the .tir property file (absolute after loading)")
-    scaling: dict[str, float] = Field(
-        default_factory=dict, description="scaling-factor overrides, e.g. {LMUX: 0.95}"
+    scaling: dict[str, Bounded(0.0, 10.0, "1")] = Field(
+        default_factory=dict,
+        max_length=len(SCALING_NAMES),
+        description="scaling-factor overrides, e.g. {LMUX: 0.95}; each in [0, 10] (LFZO, LMUX, "
+        "LMUY, LKX, LKY, LCX, LCY above 0)",
     )
     symmetric: bool = Field(
         False, description="average the tyre with its mirror image (no lateral offsets)"
@@ -99,10 +128,7 @@ class MFTyreConfig(StrictModel):
         v = Path(v).expanduser()
         if not v.is_file():
             raise ValueError(f"file not found: {v}")
-        try:
-            read_tir(v)
-        except TirError as exc:
-            raise ValueError(str(exc)) from None
+        read_tir(v)  # a TirError (a ValueError) names the .tir file, section and key
         return v.resolve()
 
     @field_validator("scaling")
@@ -115,12 +141,10 @@ class MFTyreConfig(StrictModel):
                 raise ValueError(
                     f"unknown scaling factor {name!r}; valid names: {_valid_scaling_names()}"
                 )
-            if not value >= 0.0:
-                raise ValueError(f"{key} must be >= 0, got {value}")
             if key in ("LFZO", "LMUX", "LMUY", "LKX", "LKY", "LCX", "LCY") and value == 0.0:
-                raise ValueError(f"{key} must be > 0, got {value}")
+                raise field_error(name, f"{key} must be > 0, got {value}", value)
             if key in out:
-                raise ValueError(f"{key} given twice")
+                raise field_error(name, f"{key} given twice", value)
             out[key] = float(value)
         return out
 

@@ -29,7 +29,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
-from lsd_ocp.config._base import IncreasingSpeeds, PositiveFloat, StrictModel
+from lsd_ocp.config._base import Bounded, BoundedInt, IncreasingSpeeds, StrictModel
 from lsd_ocp.config.loader import Source, _display, load_data, read_yaml, validate
 from lsd_ocp.errors import ConfigError
 
@@ -53,6 +53,9 @@ DEFAULT_MAP_POINTS = 25
 #: Values per parameter above which a grid is refused as a probable typo.
 MAX_GRID_VALUES = 10_000
 TRACK_PREFIX = "track."
+#: Largest magnitude of a grid's start, stop and step, and of a listed number: beyond it no
+#: config value is plausible (the schema's ranges are far narrower), so it is a typo.
+MAX_GRID_MAGNITUDE = 1.0e12
 
 
 def grid_values(start: float, stop: float, step: float) -> list[float | int]:
@@ -61,6 +64,10 @@ def grid_values(start: float, stop: float, step: float) -> list[float | int]:
     Integers when ``start`` and ``step`` are integers; values are rounded to 12 significant
     digits so that ``0.1``-steps give the numbers the user wrote.
     """
+    for name, v in (("start", start), ("stop", stop), ("step", step)):
+        if not math.isfinite(v) or abs(v) > MAX_GRID_MAGNITUDE:
+            raise ValueError(f"grid {name} must be a finite number of magnitude at most "
+                             f"{MAX_GRID_MAGNITUDE:g}, got {v!r}")
     if not step > 0:
         raise ValueError(f"step must be > 0, got {step!r}")
     if stop < start:
@@ -93,10 +100,29 @@ def _values(v: Any) -> list[Any]:
     if isinstance(v, list | tuple):
         if not v:
             raise ValueError("empty list of values")
+        for i, x in enumerate(v):
+            bad = _bad_number(x)
+            if bad is not None:
+                raise ValueError(f"value [{i}]: {bad}")
         return list(v)
     raise ValueError(
         f"expected a grid {{start, stop, step}} or a list of values, got {type(v).__name__}"
     )
+
+
+def _bad_number(x: Any) -> str | None:
+    """Why a listed value (or a number inside a listed mapping or list) is not a plausible
+    number, or None."""
+    if isinstance(x, float) and (not math.isfinite(x) or abs(x) > MAX_GRID_MAGNITUDE):
+        return (f"numbers must be finite and of magnitude at most {MAX_GRID_MAGNITUDE:g}, "
+                f"got {x!r}")
+    if isinstance(x, int) and not isinstance(x, bool) and abs(x) > MAX_GRID_MAGNITUDE:
+        return f"numbers must be of magnitude at most {MAX_GRID_MAGNITUDE:g}, got {x!r}"
+    if isinstance(x, dict):
+        return next((b for b in map(_bad_number, x.values()) if b is not None), None)
+    if isinstance(x, list | tuple):
+        return next((b for b in map(_bad_number, x) if b is not None), None)
+    return None
 
 
 Values = Annotated[list[Any], BeforeValidator(_values)]
@@ -109,8 +135,9 @@ class GGAreaMetric(StrictModel):
     type: Literal["gg_area"]
     speeds: IncreasingSpeeds | None = Field(
         None, min_length=1, description="envelope speeds [m/s]; default: the car's gg.speeds")
-    points: int = Field(DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope")
-    friction: PositiveFloat = Field(1.0, le=2.0, description="road friction scale [-]")
+    points: BoundedInt(9, 1441) = Field(
+        DEFAULT_MAP_POINTS, description="boundary points per envelope")
+    friction: Bounded(0.05, 2.0, "1") = Field(1.0, description="road friction scale [-]")
 
 
 
@@ -119,8 +146,8 @@ class QSSLapMetric(StrictModel):
 
     type: Literal["qss_lap"]
     track: dict[str, Any] = Field(description="the track file (a path to a track YAML)")
-    points: int = Field(
-        DEFAULT_MAP_POINTS, ge=9, description="boundary points per envelope of the GG-V map")
+    points: BoundedInt(9, 1441) = Field(
+        DEFAULT_MAP_POINTS, description="boundary points per envelope of the GG-V map")
     speeds: IncreasingSpeeds | None = Field(
         None, min_length=2,
         description="GG-V map speeds [m/s]; default: the track file's qss.speeds, else 7 "
@@ -182,8 +209,9 @@ class SweepSpec(StrictModel):
     metric: Metric
     scheduler: str | None = Field(
         None, description="Dask scheduler address (tcp://HOST:PORT); default: local processes")
-    workers: int | None = Field(None, ge=1, description="local processes; default: all cores")
-    batch_size: int = Field(1, ge=1, description="points per task")
+    workers: BoundedInt(1, 4096) | None = Field(
+        None, description="local processes; default: all cores")
+    batch_size: BoundedInt(1, 1_000_000) = Field(1, description="points per task")
     output: str | None = Field(
         None, description="HDF5 file (relative to the working directory); default "
         "results/<name>_sweep.h5")
