@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import warnings
+from collections.abc import Callable, Iterator
+
 
 class LsdOcpError(Exception):
     """Base class of user-facing errors (bad input, not bugs)."""
@@ -24,3 +28,29 @@ class InputError(LsdOcpError):
 
 class SolverError(LsdOcpError):
     """A solver did not converge where a converged answer is required."""
+
+
+class LsdOcpWarning(UserWarning):
+    """An input loads, but something about it was assumed or looks wrong (a one-line message)."""
+
+
+@contextlib.contextmanager
+def echo_warnings(echo: Callable[[str], None]) -> Iterator[None]:
+    """Inside the block, every distinct :class:`LsdOcpWarning` is passed once to ``echo`` as
+    ``warning: message`` (a file read twice warns once); other warnings are shown as usual."""
+    seen: set[str] = set()
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", LsdOcpWarning)
+        show = warnings.showwarning
+
+        def _show(message, category, filename, lineno, file=None, line=None):
+            if not issubclass(category, LsdOcpWarning):
+                return show(message, category, filename, lineno, file, line)
+            text = str(message)
+            if text not in seen:
+                seen.add(text)
+                echo(f"warning: {text}")
+            return None
+
+        warnings.showwarning = _show
+        yield

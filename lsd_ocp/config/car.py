@@ -6,7 +6,7 @@ another YAML file (relative to the file that names it); the tyre may be a ``.tir
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from lsd_ocp.config._base import StrictModel
 from lsd_ocp.config.differential import DiffConfig
@@ -31,3 +31,11 @@ class CarConfig(StrictModel):
     limits: Limits = Field(default_factory=Limits)
     gg: GGSettings = Field(default_factory=GGSettings)
     handling: HandlingSettings = Field(default_factory=HandlingSettings)
+
+    @model_validator(mode="after")
+    def _tyre_fits_the_car(self) -> CarConfig:
+        """Warn (not fail) when the static wheel loads are far from the tyre's nominal load."""
+        from lsd_ocp.models.tir import warn_static_loads
+
+        warn_static_loads(self)
+        return self

@@ -15,6 +15,7 @@ that holds the key), all problems of a file at once, as a :class:`~lsd_ocp.error
 from __future__ import annotations
 
 import functools
+import re
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -145,8 +146,63 @@ def read_text(path: Path, *, what: str = "YAML", latin1: bool = False) -> str:
 class _Budget:
     """Nodes left for one load (all files, aliases expanded)."""
 
-    def __init__(self, nodes: int = MAX_NODES):
-        self.left = nodes
+    def __init__(self, nodes: int | None = None):
+        self.left = MAX_NODES if nodes is None else nodes
+
+
+_FLOW_RE = re.compile(r"""[\[\]{}\n'"#]""")
+
+
+def _starts_value(text: str, pos: int, depth: int) -> bool:
+    """Whether a bracket or quote at ``pos`` begins a value (not inside a plain scalar)."""
+    k = pos - 1
+    while k >= 0 and text[k] in " \t":
+        k -= 1
+    c = text[k] if k >= 0 else "\n"
+    if depth > 0:
+        return c in "[{,:?\n"
+    return c in ":\n" or (c in "-?" and (k == 0 or text[k - 1] in " \t\n"))
+
+
+def _flow_depth(text: str, name: str) -> None:
+    """Refuse flow collections (``[[[[...``) nested deeper than :data:`MAX_DEPTH`.
+
+    PyYAML's scanner looks ahead over every unclosed bracket before the parser sees the first
+    one (quadratic time), so this linear pass runs first.  Brackets and quotes count only where
+    they begin a value, quoted scalars and comments are skipped.
+    """
+    depth, line, i = 0, 1, 0
+    while True:
+        m = _FLOW_RE.search(text, i)
+        if m is None:
+            return
+        ch, pos, i = m.group(), m.start(), m.end()
+        if ch == "\n":
+            line += 1
+        elif ch == "#":
+            if pos == 0 or text[pos - 1] in " \t\n":
+                j = text.find("\n", i)
+                i = len(text) if j < 0 else j
+        elif ch in "[{":
+            if depth > 0 or _starts_value(text, pos, depth):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise ConfigError(f"{name}:{line}: nesting deeper than {MAX_DEPTH} levels")
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+        elif _starts_value(text, pos, depth):  # a quoted scalar: skip to its closing quote
+            j = text.find(ch, i)
+            while (
+                j > 0
+                and (
+                    (ch == "'" and text.startswith("'", j + 1))  # '' inside '...'
+                    or (ch == '"' and (j - len(text[:j].rstrip("\\"))) % 2 == 1)  # \" inside "..."
+                )
+            ):
+                j = text.find(ch, j + (2 if ch == "'" else 1))
+            end = len(text) if j < 0 else j + 1
+            line += text.count("\n", i, end)
+            i = end
 
 
 def _scan(text: str, name: str, budget: _Budget) -> None:
@@ -170,7 +226,7 @@ def _scan(text: str, name: str, budget: _Budget) -> None:
             line = ev.start_mark.line + 1 if ev.start_mark else None
             raise ConfigError(
                 f"{name}{f':{line}' if line else ''}: too many values (more than "
-                f"{MAX_NODES} with every alias expanded); a config file needs far fewer"
+                f"{MAX_NODES} in one load, every alias expanded); a config file needs far fewer"
             )
 
     for ev in yaml.parse(text, Loader=yaml.SafeLoader):
@@ -267,6 +323,7 @@ def parse_yaml(
     """
     budget = budget or _Budget()
     try:
+        _flow_depth(text, name)
         _scan(text, name, budget)
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.YAMLError as exc:
@@ -587,8 +644,7 @@ def detect_kind(data: Any) -> str | None:
 
     A key that only one kind has counts for that kind, and so does the tag of a union
     (``type: plate`` for a differential, ``type: csv`` for a track source, ``model: mf`` for a
-    tyre).  Without such keys the kind with most matching keys wins (a car first on a tie);
-    None when no key matches any kind.
+    tyre).  The kind with most such keys wins; None without any, or on a tie.
     """
     if not isinstance(data, Mapping):
         return None
@@ -602,15 +658,9 @@ def detect_kind(data: Any) -> str | None:
     for kind, (tag, values) in tags.items():
         if isinstance(data.get(tag), str) and data[tag] in values:
             score[kind] += 2
-    if max(score.values()) == 0:
-        for kinds in owners.values():
-            for kind in kinds:
-                score[kind] += 1
     best = max(score.values())
-    if best == 0:
-        return None
     top = [kind for kind in KINDS if score[kind] == best]
-    return top[0] if len(top) == 1 or best == 1 else None
+    return top[0] if best > 0 and len(top) == 1 else None
 
 
 def _command() -> str | None:
@@ -623,7 +673,9 @@ def _command() -> str | None:
 def kind_error(name: str, found: str, wanted: str, command: str | None = None) -> ConfigError:
     """'FILE: this is a car file; `lap` takes a track file'."""
     command = command or _command() or _COMMAND_OF.get(wanted)
-    takes = TAKES.get(command or "", f"a {wanted} file")
+    if command is None:
+        return ConfigError(f"{name}: this is {_a(found)} file; expected {_a(wanted)} file")
+    takes = TAKES.get(command, f"{_a(wanted)} file")
     return ConfigError(f"{name}: this is {_a(found)} file; `{command}` takes {takes}")
 
 

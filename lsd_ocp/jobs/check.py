@@ -108,6 +108,12 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
     rows = describe_model(cfg)
     if kind == "car":
         rows.extend(_car_derived(cfg))
+    if kind in ("track", "track source"):  # the geometry, built exactly as `lap` builds it
+        from lsd_ocp.jobs.lap import build_lap_track, build_source_track
+
+        track = (build_lap_track(path, cfg, src) if kind == "track"
+                 else build_source_track(path, cfg, path.stem, prefix=(), src=src))
+        rows.append(("derived.track_length", _fmt(float(track.length)), "m"))
     return kind, rows
 
 

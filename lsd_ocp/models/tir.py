@@ -15,37 +15,61 @@ line raises :class:`TirError` naming the file and the coefficient or line.
 
 Only SI files are accepted for the force and angle units (the coefficients are dimensionless or
 in N / rad); lengths in mm or cm are converted for the metadata.
+
+A file is also checked as a tyre (:data:`RANGES`): a value that would divide by zero or is
+absurd (``FNOMIN <= 0``, ``PCY1 = 0``, ``LMUX = 1e30``, ``nan``) is a :class:`TirError`
+``FILE:LINE: [SECTION] KEY: expected ..., got ...``.  :func:`read_tir` also warns
+(:class:`TirWarning`, see :func:`tir_warnings`) when force coefficients were defaulted in a way
+that suggests a truncated file, or when the model family or units had to be assumed;
+:func:`static_load_warning` compares a car's static wheel loads with the tyre's nominal load.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 
-from lsd_ocp.errors import InputError
+from lsd_ocp.errors import InputError, LsdOcpWarning
 
 __all__ = [
     "COEFFICIENT_DEFAULTS",
     "ESSENTIAL",
     "FAMILIES",
+    "RANGES",
     "SCALING_NAMES",
     "TirData",
     "TirError",
     "TirSection",
+    "TirWarning",
     "parse_tir",
     "read_tir",
+    "static_load_warning",
     "tir_from_coefficients",
     "tir_text",
+    "tir_warnings",
     "write_tir",
 ]
 
 
 class TirError(InputError, ValueError):
-    """A ``.tir`` file cannot be used: malformed line, missing essential coefficient, ..."""
+    """A ``.tir`` file cannot be used: malformed line, missing essential coefficient, ...
+
+    ``located`` is True when the message starts with the file (and line) it is about, so that
+    the config loader prints it as it is instead of prefixing the YAML key that named the file.
+    """
+
+    def __init__(self, message: str, *, located: bool = True):
+        super().__init__(message)
+        self.located = located
+
+
+class TirWarning(LsdOcpWarning):
+    """A ``.tir`` file loads, but something was assumed (defaults, family, units, loads)."""
 
 
 #: Model families whose Fx/Fy equations :mod:`lsd_ocp.models.tyre` implements.
@@ -104,6 +128,41 @@ _WHY = {
     "PKY2": "load at the cornering-stiffness maximum",
 }
 
+#: Plausible ranges of the values the force equations divide by or scale with:
+#: name -> (lowest, highest, lowest excluded, sign free (the range is of the magnitude), why).
+#: Every other force coefficient must stay within +-COEFFICIENT_LIMIT.
+RANGES: Mapping[str, tuple[float, float, bool, bool, str]] = MappingProxyType({
+    "FNOMIN": (0.0, 1e6, True, False, "nominal load, N"),
+    "UNLOADED_RADIUS": (0.0, 5.0, True, False, "free tyre radius, m"),
+    "PCX1": (0.0, 10.0, True, False, "longitudinal shape factor; Bx divides by it"),
+    "PDX1": (0.0, 10.0, True, False, "longitudinal friction at FNOMIN"),
+    "PKX1": (0.0, 1000.0, True, False, "longitudinal slip stiffness Kx/Fz at FNOMIN"),
+    "PCY1": (0.0, 10.0, True, False, "lateral shape factor; By divides by it"),
+    "PDY1": (0.0, 10.0, True, False, "lateral friction at FNOMIN"),
+    "PKY1": (0.0, 1000.0, True, True, "cornering stiffness Ky/FNOMIN (either sign)"),
+    "PKY2": (0.0, 1000.0, True, True, "load of the Ky maximum / FNOMIN; Kya divides by it"),
+    "LFZO": (0.0, 100.0, True, False, "nominal-load scale"),
+    "LCX": (0.0, 100.0, True, False, "shape-factor scale"),
+    "LCY": (0.0, 100.0, True, False, "shape-factor scale"),
+    "LMUX": (0.0, 100.0, True, False, "friction scale"),
+    "LMUY": (0.0, 100.0, True, False, "friction scale"),
+    "LKX": (0.0, 100.0, True, False, "slip-stiffness scale"),
+    "LKY": (0.0, 100.0, True, True, "cornering-stiffness scale (either sign)"),
+})  # fmt: skip
+COEFFICIENT_LIMIT = 1e4
+
+#: Coefficients that multiply the inclination angle (zero in lsd-ocp's vehicle models) or the
+#: inflation-pressure change (zero without INFLPRES and NOMPRES): a file may leave them out.
+_CAMBER = {"PDX3", "PKY3", "PHY3", "PVY3", "PVY4", "PEY4", "PEY5", "PKY5", "PKY6", "PKY7",
+           "PDY3", "RBY4", "RVY3", "LGAX", "LGAY", "LKYC"}  # fmt: skip
+_PRESSURE = {"PPX1", "PPX2", "PPX3", "PPX4", "PPY1", "PPY2", "PPY3", "PPY4", "PPY5"}
+#: Combined-slip groups: a file fitted to pure slip only leaves a whole group out.
+_COMBINED = {
+    "LONGITUDINAL_COEFFICIENTS": ("RBX1", "RBX2", "RBX3", "RCX1", "REX1", "REX2", "RHX1"),
+    "LATERAL_COEFFICIENTS": ("RBY1", "RBY2", "RBY3", "RBY4", "RCY1", "REY1", "REY2", "RHY1",
+                             "RHY2", "RVY1", "RVY2", "RVY3", "RVY4", "RVY5", "RVY6"),
+}  # fmt: skip
+
 _LENGTH_TO_M = {"meter": 1.0, "metre": 1.0, "m": 1.0, "millimeter": 1e-3, "millimetre": 1e-3,
                 "mm": 1e-3, "centimeter": 1e-2, "centimetre": 1e-2, "cm": 1e-2}  # fmt: skip
 _SI_UNITS = {"FORCE": ("newton", "n"), "ANGLE": ("radian", "radians", "rad")}
@@ -155,6 +214,8 @@ class TirData:
     dpi : float
         Normalised inflation-pressure change (INFLPRES - NOMPRES) / NOMPRES, 0 when either is
         absent (MF 6.1 only).
+    lines : Mapping[str, int]
+        Line of every name in the file (empty for data built in memory).
     """
 
     path: Path | None
@@ -170,6 +231,7 @@ class TirData:
     tyreside: str = "LEFT"
     units: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
     dpi: float = 0.0
+    lines: Mapping[str, int] = field(default_factory=lambda: MappingProxyType({}))
 
     @property
     def name(self) -> str:
@@ -198,6 +260,10 @@ class TirData:
                 f"unknown scaling factor(s) {', '.join(bad)}; valid names: "
                 + ", ".join(SCALING_NAMES)
             )
+        for k, v in overrides.items():
+            problem = _out_of_range(k.upper(), float(v))
+            if problem:
+                raise TirError(f"scaling {k.upper()}: {problem}", located=False)
         coeffs = dict(self.coefficients)
         coeffs.update({k.upper(): float(v) for k, v in overrides.items()})
         upper = {k.upper() for k in overrides}
@@ -250,7 +316,15 @@ def _parse_value(raw: str) -> Value | None:
 
 
 def _where(path: Path | None) -> str:
-    return str(path) if path is not None else "<memory>"
+    if path is None:
+        return "<memory>"
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except (ValueError, OSError):
+        return str(path)
+
+
+_NONFINITE_RE = re.compile(r"^[+-]?(nan|inf|infinity)$", re.IGNORECASE)
 
 
 def parse_tir(text: str, path: Path | None = None) -> TirData:
@@ -289,6 +363,14 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
             name, _, raw = body.partition("=")
             name = name.strip()
             value = _parse_value(raw)
+            number = raw.strip()
+            if _NAME_RE.match(name) and (
+                _NONFINITE_RE.match(number) or (value is None and _huge(number))
+            ):
+                sec = f"[{current['name']}] " if current is not None else ""
+                raise TirError(
+                    f"{where}:{lineno}: {sec}{name.upper()}: expected a finite number, got {number}"
+                )
             if not _NAME_RE.match(name) or value is None:
                 raise TirError(
                     f"{where}:{lineno}: malformed line {stripped!r} (expected NAME = value, "
@@ -313,19 +395,35 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
     secs = tuple(
         TirSection(s["name"], tuple(s["items"]), s["header"], tuple(s["table"])) for s in sections
     )
-    return _build(secs, path)
+    return _build(secs, path, seen)
+
+
+def _huge(token: str) -> bool:
+    """A number that overflows a float (1e999)."""
+    try:
+        return not math.isfinite(float(token))
+    except ValueError:
+        return False
 
 
 def read_tir(path: str | Path) -> TirData:
-    """Read and parse a ``.tir`` file (see :func:`parse_tir`)."""
+    """Read and parse a ``.tir`` file (see :func:`parse_tir`); warns (:class:`TirWarning`,
+    one per problem of :func:`tir_warnings`) about what was assumed.
+
+    The file must be text (UTF-8, or Latin-1 as Windows tools write it) of at most 10 MiB.
+    """
+    from lsd_ocp.config.loader import read_text  # deferred: the config package imports this
+    from lsd_ocp.errors import ConfigError
+
     p = Path(path)
-    if not p.is_file():
-        raise TirError(f"file not found: {p}")
     try:
-        text = p.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise TirError(f"{p}: cannot read: {exc}") from None
-    return parse_tir(text, p)
+        text = read_text(p, what=".tir", latin1=True)
+    except ConfigError as exc:
+        raise TirError(str(exc)) from None
+    data = parse_tir(text, p)
+    for message in tir_warnings(data):
+        warnings.warn(message, TirWarning, stacklevel=2)
+    return data
 
 
 def _family(fmt: str | None, fittyp: int | None, where: str) -> str:
@@ -353,36 +451,60 @@ def _float(data: dict[str, Value], name: str, where: str) -> float | None:
         return None
     v = data[name]
     if isinstance(v, str):
-        raise TirError(f"{where}: {name} must be a number, got '{v}'")
+        raise TirError(f"{where}: {name}: expected a number, got '{v}'")
     return float(v)
 
 
-def _build(sections: tuple[TirSection, ...], path: Path | None) -> TirData:
+def _out_of_range(name: str, value: float) -> str | None:
+    """What is wrong with ``value`` for ``name`` (see :data:`RANGES`), None if plausible."""
+    if not math.isfinite(value):
+        return f"expected a finite number, got {value}"
+    if name in RANGES:
+        lo, hi, open_lo, signed, why = RANGES[name]
+        mag = abs(value) if signed else value
+        if (mag <= lo if open_lo else mag < lo) or mag > hi:
+            rng = f"{'nonzero with magnitude' if signed else f'> {lo:g} and'} <= {hi:g}"
+            return f"expected {rng} ({why}), got {value:g}"
+    elif abs(value) > COEFFICIENT_LIMIT:
+        return f"expected a magnitude <= {COEFFICIENT_LIMIT:g}, got {value:g}"
+    return None
+
+
+def _build(
+    sections: tuple[TirSection, ...], path: Path | None, lines: Mapping[str, int] | None = None
+) -> TirData:
     where = _where(path)
+    lines = dict(lines or {})
     flat: dict[str, Value] = {}
+    section_of: dict[str, str] = {}
     for sec in sections:
         flat.update(dict(sec.items))
+        section_of.update(dict.fromkeys((k for k, _ in sec.items), sec.name))
+
+    def at(name: str) -> str:
+        line = f":{lines[name]}" if name in lines else ""
+        sec = f" [{section_of[name]}]" if name in section_of else ""
+        return f"{where}{line}:{sec} {name}"
+
     units = {k: str(v).lower() for sec in sections if sec.name == "UNITS" for k, v in sec.items}
     for key, accepted in _SI_UNITS.items():
         if key in units and units[key] not in accepted:
             raise TirError(
-                f"{where}: [UNITS] {key} = '{units[key]}' is not supported; lsd-ocp reads SI "
-                f".tir files only ({key} = '{accepted[0]}')"
+                f"{at(key)}: expected '{accepted[0]}', got '{units[key]}' (not supported: "
+                "lsd-ocp reads SI .tir files only)"
             )
     length = units.get("LENGTH", "meter")
     if length not in _LENGTH_TO_M:
-        raise TirError(
-            f"{where}: [UNITS] LENGTH = '{length}' is not supported (use meter or millimeter)"
-        )
+        raise TirError(f"{at('LENGTH')}: expected 'meter' or 'millimeter', got '{length}'")
     to_m = _LENGTH_TO_M[length]
 
     fmt_raw = flat.get("PROPERTY_FILE_FORMAT")
     fmt = str(fmt_raw).upper() if fmt_raw is not None else None
     fittyp_raw = flat.get("FITTYP")
     if fittyp_raw is not None and (isinstance(fittyp_raw, str) or fittyp_raw != int(fittyp_raw)):
-        raise TirError(f"{where}: FITTYP must be an integer, got {fittyp_raw!r}")
+        raise TirError(f"{at('FITTYP')}: expected an integer, got {fittyp_raw!r}")
     fittyp = int(fittyp_raw) if fittyp_raw is not None else None
-    family = _family(fmt, fittyp, where)
+    family = _family(fmt, fittyp, at("FITTYP" if fittyp is not None else "PROPERTY_FILE_FORMAT"))
 
     for name in ESSENTIAL:
         if name not in flat:
@@ -394,22 +516,25 @@ def _build(sections: tuple[TirSection, ...], path: Path | None) -> TirData:
     defaulted = []
     other = {f for fam, names in _ONLY.items() if fam != family for f in names}
     for name, default in COEFFICIENT_DEFAULTS.items():
-        value = _float(flat, name, where)
+        value = _float(flat, name, at(name))
         if value is None:
             coeffs[name] = default
             if name not in other:
                 defaulted.append(name)
         else:
             coeffs[name] = value
-    fnomin = _float(flat, "FNOMIN", where)
+    fnomin = _float(flat, "FNOMIN", at("FNOMIN"))
     assert fnomin is not None  # essential, checked above
-    if not fnomin > 0.0:
-        raise TirError(f"{where}: FNOMIN must be positive, got {fnomin}")
-    if coeffs["PKY2"] == 0.0:
-        raise TirError(f"{where}: PKY2 must be nonzero (it divides the load in Kya)")
-    r0 = _float(flat, "UNLOADED_RADIUS", where)
-    nompres = _float(flat, "NOMPRES", where)
-    inflpres = _float(flat, "INFLPRES", where)
+    r0 = _float(flat, "UNLOADED_RADIUS", at("UNLOADED_RADIUS"))
+    checked = {"FNOMIN": fnomin, **coeffs}
+    if r0 is not None:
+        checked["UNLOADED_RADIUS"] = r0 * to_m
+    for name, value in checked.items():
+        problem = _out_of_range(name, value)
+        if problem:
+            raise TirError(f"{at(name)}: {problem}")
+    nompres = _float(flat, "NOMPRES", at("NOMPRES"))
+    inflpres = _float(flat, "INFLPRES", at("INFLPRES"))
     dpi = (inflpres - nompres) / nompres if nompres and inflpres is not None else 0.0
     side = str(flat.get("TYRESIDE", "LEFT")).upper()
     return TirData(
@@ -426,7 +551,114 @@ def _build(sections: tuple[TirSection, ...], path: Path | None) -> TirData:
         tyreside=side,
         units=MappingProxyType(units),
         dpi=dpi if family == "MF61" else 0.0,
+        lines=MappingProxyType(lines),
     )
+
+
+# ---------------------------------------------------------------------------------------------
+# warnings
+
+
+def tir_warnings(data: TirData) -> list[str]:
+    """What :func:`read_tir` warns about (one line each, naming the file); empty if nothing.
+
+    * Force coefficients the file leaves out (taken as their MF defaults), when that looks like
+      a truncated file: a pure-slip coefficient, part of a combined-slip group, or a whole
+      combined-slip group of the last section of the file.  Camber terms (the vehicle models
+      run at zero inclination) and pressure terms (without INFLPRES/NOMPRES) may be absent, as
+      may a whole combined-slip group of a file fitted to pure slip only (Sedan_Pac02Tire).
+    * Neither ``FITTYP`` nor ``PROPERTY_FILE_FORMAT`` given (PAC2002 is assumed), or the two
+      naming different families (``FITTYP`` wins).
+    * No ``[UNITS]`` section, or one without ``LENGTH``/``FORCE``/``ANGLE`` (SI is assumed).
+    """
+    name = data.name if data.path is None else _where(data.path)
+    out: list[str] = []
+    present = {k for sec in data.sections for k, _ in sec.items}
+    defaulted = set(data.defaulted) - set(SCALING_NAMES) - _CAMBER - {"PKY4"}  # 2: neutral
+    if data.dpi == 0.0:
+        defaulted -= _PRESSURE
+    last = next((s.name for s in reversed(data.sections) if s.items), None)
+    missing: list[str] = []
+    combined = {n for group in _COMBINED.values() for n in group}
+    for sec, group in _COMBINED.items():
+        relevant = [n for n in group if n in COEFFICIENT_DEFAULTS and n not in _CAMBER]
+        relevant = [n for n in relevant if n in defaulted or n in present]
+        gone = [n for n in relevant if n in defaulted]
+        if gone and (len(gone) < len(relevant) or sec == last):
+            missing += gone
+    missing = [n for n in COEFFICIENT_DEFAULTS if n in defaulted and n not in combined] + [
+        n for n in COEFFICIENT_DEFAULTS if n in missing
+    ]
+    if missing:
+        out.append(
+            f"{name}: {len(missing)} Fx/Fy coefficient(s) missing, taken as their MF defaults "
+            f"(a truncated file?): {', '.join(missing)}"
+        )
+    fittyp, fmt = data.fittyp, data.property_file_format
+    if fittyp is None and fmt is None:
+        out.append(f"{name}: neither FITTYP nor PROPERTY_FILE_FORMAT is given; PAC2002 assumed")
+    elif fittyp is not None and fmt is not None:
+        try:
+            by_format = _family(fmt, None, name)
+        except TirError:
+            by_format = None
+        if by_format is not None and by_format != data.family:
+            out.append(
+                f"{name}: [MODEL] FITTYP = {fittyp} ({data.family}) and PROPERTY_FILE_FORMAT = "
+                f"'{fmt}' ({by_format}) disagree; the {data.family} equations of FITTYP are used"
+            )
+    has_units = any(sec.name == "UNITS" for sec in data.sections)
+    if not has_units:
+        out.append(f"{name}: no [UNITS] section; SI units assumed (meter, newton, radian)")
+    else:
+        assumed = [
+            f"{k} = '{v}'"
+            for k, v in (("LENGTH", "meter"), ("FORCE", "newton"), ("ANGLE", "radian"))
+            if k not in data.units
+        ]
+        if assumed:
+            out.append(f"{name}: [UNITS] does not give {', '.join(assumed)}; assumed")
+    return out
+
+
+#: Static wheel loads outside this range of the nominal load are warned about.
+LOAD_RATIO_RANGE = (0.25, 4.0)
+
+
+def static_load_warning(car) -> str | None:
+    """A warning when the car's static wheel loads are far from the tyre's nominal load.
+
+    The static loads are m g b / (2 l) per front wheel and m g a / (2 l) per rear wheel; the
+    nominal load is FNOMIN * LFZO of a ``.tir`` tyre (or ``Fz0`` of the simplified model).
+    Outside :data:`LOAD_RATIO_RANGE` times the nominal load the Magic Formula's load terms
+    (dfz, Eq 4.E2a) are extrapolated far beyond the fit: a 35 kN truck tyre on a 1,200 kg car.
+    """
+    v, tyre = car.vehicle, car.tyre
+    g = 9.81
+    loads = (v.mass * g * v.b / v.l / 2.0, v.mass * g * v.a / v.l / 2.0)
+    tir = getattr(tyre, "tir_data", None)
+    if tir is not None:
+        nominal = tir.fnomin * tir.coefficients["LFZO"]
+        what = f"{_where(tir.path) if tir.path else tir.name}: FNOMIN"
+        if tir.coefficients["LFZO"] != 1.0:
+            what += " * LFZO"
+    else:
+        nominal, what = float(tyre.Fz0), "tyre.Fz0"
+    lo, hi = LOAD_RATIO_RANGE
+    if all(lo * nominal <= fz <= hi * nominal for fz in loads):
+        return None
+    return (
+        f"{what} = {nominal:.0f} N is far from the static wheel loads of {car.name} "
+        f"({min(loads):.0f}-{max(loads):.0f} N, outside {lo:g}-{hi:g} x the nominal load); "
+        "is this the right tyre?"
+    )
+
+
+def warn_static_loads(car) -> None:
+    """Issue :func:`static_load_warning` as a :class:`TirWarning`, if any."""
+    message = static_load_warning(car)
+    if message:
+        warnings.warn(message, TirWarning, stacklevel=2)
 
 
 # ---------------------------------------------------------------------------------------------
