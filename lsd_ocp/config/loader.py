@@ -205,7 +205,7 @@ def _flow_depth(text: str, name: str) -> None:
             i = end
 
 
-def _scan(text: str, name: str, budget: _Budget) -> None:
+def _scan(text: str, name: str, budget: _Budget) -> list[yaml.Event]:
     """Check nesting depth and the expanded size (aliases included) from the event stream.
 
     The parser is iterative, so this runs before the (recursive) composer and before any alias
@@ -229,7 +229,9 @@ def _scan(text: str, name: str, budget: _Budget) -> None:
                 f"{MAX_NODES} in one load, every alias expanded); a config file needs far fewer"
             )
 
+    events: list[yaml.Event] = []
     for ev in yaml.parse(text, Loader=yaml.SafeLoader):
+        events.append(ev)
         if isinstance(ev, yaml.CollectionStartEvent):
             if len(stack) >= MAX_DEPTH:
                 raise ConfigError(
@@ -248,6 +250,28 @@ def _scan(text: str, name: str, budget: _Budget) -> None:
         elif isinstance(ev, yaml.AliasEvent):
             add(sizes.get(ev.anchor, 1), ev)
     budget.left -= total
+    return events
+
+
+class _Replay(yaml.composer.Composer, yaml.resolver.Resolver):
+    """PyYAML's composer fed with the events :func:`_scan` collected (the text is parsed once)."""
+
+    def __init__(self, events: list[yaml.Event]):
+        yaml.composer.Composer.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+        self._events, self._next = events, 0
+
+    def check_event(self, *choices: type) -> bool:
+        if self._next >= len(self._events):
+            return False
+        return not choices or isinstance(self._events[self._next], choices)
+
+    def peek_event(self) -> yaml.Event:
+        return self._events[self._next]
+
+    def get_event(self) -> yaml.Event:
+        self._next += 1
+        return self._events[self._next - 1]
 
 
 class _Converter:
@@ -324,8 +348,7 @@ def parse_yaml(
     budget = budget or _Budget()
     try:
         _flow_depth(text, name)
-        _scan(text, name, budget)
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = _Replay(_scan(text, name, budget)).get_single_node()
     except yaml.YAMLError as exc:
         raise _yaml_error(name, exc) from None
     if node is None:
@@ -730,7 +753,7 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
         for err in errors:
             loc = _data_loc(data, tuple(err.get("loc", ())))
             cause = (err.get("ctx") or {}).get("error")
-            if isinstance(cause, TirError):
+            if isinstance(cause, TirError) and cause.located:
                 lines.append(str(cause))  # names the .tir file, its section and key
                 continue
             if err.get("type") == "union_tag_not_found" and loc == () and wanted:
