@@ -6,7 +6,9 @@ Exit codes: 0 success, 1 a solver did not converge (results are still written an
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import itertools
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -17,18 +19,210 @@ import click
 from lsd_ocp import __version__
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError, SolverError
 
+# --------------------------------------------------------------------------------------------
+# option types: every number given on the command line is finite and in a plausible range
+# --------------------------------------------------------------------------------------------
+#: Plausible ranges of the numeric options (limits included).  ``--friction`` is the track
+#: file's ``friction`` (lsd_ocp.config.lap), ``--speeds`` the config's speeds (Speed in
+#: lsd_ocp.config._base, here from 1 m/s: below it the QSS slip definitions degenerate),
+#: ``--grid`` lsd_ocp.jobs.handling.MIN/MAX_GRID_STEP; tests/test_outputs_signals.py checks
+#: that they agree.
+SPEED_RANGE = (1.0, 150.0)
+FRICTION_RANGE = (0.05, 2.0)
+GRID_RANGE = (0.02, 5.0)
+WORKERS_RANGE = (1, 512)
+
+
+def _opt(param: click.Parameter | None) -> str:
+    if param is None:
+        return "value"
+    opts = getattr(param, "opts", None) or [param.name or "value"]
+    return "/".join(opts)
+
+
+class FiniteFloat(click.ParamType):
+    """A finite float in ``lo`` .. ``hi`` (``unit``); NaN, infinities and blanks are refused."""
+
+    name = "number"
+
+    def __init__(self, lo: float, hi: float, unit: str):
+        self.lo, self.hi, self.unit = float(lo), float(hi), unit
+
+    def _range(self) -> str:
+        return f"from {self.lo:g} to {self.hi:g} {self.unit}".rstrip()
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> float:
+        import math
+
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            v = float(value)
+        else:
+            try:
+                v = float(str(value).strip())
+            except ValueError:
+                self.fail(f"{_opt(param)}: expected a number {self._range()}, got {value!r}",
+                          param, ctx)
+        if not math.isfinite(v) or not self.lo <= v <= self.hi:
+            self.fail(f"{_opt(param)}: expected a finite number {self._range()}, "
+                      f"got {value!r}", param, ctx)
+        return v
+
+
+class FiniteInt(click.ParamType):
+    """An integer in ``lo`` .. ``hi``."""
+
+    name = "integer"
+
+    def __init__(self, lo: int, hi: int):
+        self.lo, self.hi = int(lo), int(hi)
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> int:
+        try:
+            v = int(str(value).strip())
+        except ValueError:
+            self.fail(f"{_opt(param)}: expected an integer from {self.lo} to {self.hi}, got "
+                      f"{value!r}", param, ctx)
+        if not self.lo <= v <= self.hi:
+            self.fail(f"{_opt(param)}: expected an integer from {self.lo} to {self.hi}, got "
+                      f"{value!r}", param, ctx)
+        return v
+
+
+class SpeedList(click.ParamType):
+    """``U1,U2,...``: strictly increasing positive speeds in m/s, each in :data:`SPEED_RANGE`."""
+
+    name = "speeds"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> list[float]:
+        import math
+
+        if isinstance(value, list):
+            return value
+        lo, hi = SPEED_RANGE
+        what = (f"{_opt(param)}: expected strictly increasing positive speeds in m/s, each from "
+                f"{lo:g} to {hi:g}, comma-separated")
+        parts = [p.strip() for p in str(value).split(",")]
+        if not parts or any(p == "" for p in parts):
+            self.fail(f"{what}, got {value!r}", param, ctx)
+        try:
+            speeds = [float(p) for p in parts]
+        except ValueError:
+            self.fail(f"{what}, got {value!r}", param, ctx)
+        if any(not math.isfinite(v) or not lo <= v <= hi for v in speeds):
+            self.fail(f"{what}, got {value!r}", param, ctx)
+        if any(b <= a for a, b in itertools.pairwise(speeds)):
+            self.fail(f"{what}: {value!r} is not increasing", param, ctx)
+        return speeds
+
+
+class OutputPath(click.ParamType):
+    """An output file: not empty, and writable as far as can be told before the run
+    (:func:`lsd_ocp.results.check_output`; the job checks it again against its inputs)."""
+
+    name = "file"
+
+    def __init__(self, suffixes: tuple[str, ...] = (".h5",)):
+        self.suffixes = suffixes
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Path:
+        from lsd_ocp.results import check_output
+
+        try:
+            return check_output(str(value), option=_opt(param), suffixes=self.suffixes)
+        except InputError as exc:
+            self.fail(str(exc), param, ctx)
+
+
+class _OneLineGroup(click.Group):
+    """Usage errors (bad option values, unknown options, missing arguments) are one line on
+    stderr, ``error: ...``, with exit code 2, like every other bad input."""
+
+    def main(self, args: Any = None, prog_name: Any = None, complete_var: Any = None,
+             standalone_mode: bool = True, **extra: Any) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, False, **extra)
+        except click.exceptions.Abort:
+            click.echo("interrupted", err=True)
+            sys.exit(130)
+        except click.ClickException as exc:
+            msg = exc.format_message()
+            if isinstance(exc, click.BadParameter) and exc.message.startswith("-"):
+                msg = exc.message  # the option types' messages start with the option
+            click.echo(f"error: {' '.join(msg.split())}", err=True)
+            sys.exit(exc.exit_code)
+        if isinstance(rv, int) and rv:
+            sys.exit(rv)
+        return rv
+
+
+#: Commands whose files are not staged for one rename at the end: a sweep appends every
+#: finished point to its file as it arrives (resumable by design, docs/sweeps.md).
+_UNSTAGED = {"sweep", "check"}
+
+
+def _input_paths(kwargs: dict[str, Any]) -> list[Path]:
+    """The files named on the command line (every argument and option but the output)."""
+    out: list[Path] = []
+    for k, v in kwargs.items():
+        if k == "output" or v is None or isinstance(v, bool):
+            continue
+        for item in v if isinstance(v, tuple | list) else [v]:
+            if isinstance(item, str | Path) and Path(item).is_file():
+                out.append(Path(item))
+    return out
+
+
+def _staged(func: Callable[..., Any], args: Any, kwargs: dict[str, Any]) -> Any:
+    """Run a command with its files staged (renamed together when it returns, or when it
+    raises :class:`SolverError`: unconverged results are written, flagged).  What it prints
+    on stdout is held back until the files are in place, so a run whose files could not be
+    written never says ``wrote ...``."""
+    import io
+
+    from lsd_ocp import results
+    from lsd_ocp.jobs.common import input_files
+
+    buf = io.StringIO()
+    unconverged: SolverError | None = None
+    with results.transaction(inputs=input_files(*_input_paths(kwargs))):
+        with contextlib.redirect_stdout(buf):
+            try:
+                rv = func(*args, **kwargs)
+            except SolverError as exc:
+                unconverged = exc
+    click.echo(buf.getvalue(), nl=False)
+    if unconverged is not None:
+        raise unconverged
+    return rv
+
 
 def _report_errors(func: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn user-facing errors into messages on stderr and exit codes, without tracebacks."""
+    """Turn user-facing errors into messages on stderr and exit codes, without tracebacks.
+
+    Also: SIGINT stops the command (:mod:`lsd_ocp.interrupt`, exit 130), and all the files of
+    one run are written to temporaries and renamed together at its end
+    (:func:`lsd_ocp.results.transaction`), so a failed or interrupted run leaves the old
+    result as it was; a file that cannot be written is one line and exit 1.
+    """
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from lsd_ocp import interrupt, results
+
         try:
-            return func(*args, **kwargs)
+            with interrupt.install():
+                if func.__name__ in _UNSTAGED:
+                    return func(*args, **kwargs)
+                return _staged(func, args, kwargs)
         except ConfigError as exc:
             for line in exc.messages:
                 click.echo(f"error: {line}", err=True)
             sys.exit(2)
+        except results.WriteError as exc:
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(1)
         except SolverError as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(1)
@@ -42,7 +236,7 @@ def _report_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="lsd-ocp")
 def main() -> None:
     """lsd-ocp: which limited-slip differential setup makes this car fastest?"""
@@ -67,7 +261,7 @@ def check(config: Path) -> None:
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath(),
     default=None,
     help="HDF5 file to write (default: <config name>_diff_map.h5); the PNG goes beside.",
 )
@@ -131,6 +325,7 @@ def _grid_table(job) -> None:
 )
 @click.option(
     "--speeds",
+    type=SpeedList(),
     default=None,
     metavar="U1,U2,...",
     help="Speeds in m/s (default: the config's gg.speeds, 20-60 m/s).",
@@ -138,6 +333,7 @@ def _grid_table(job) -> None:
 @click.option(
     "--grid",
     "grid",
+    type=FiniteFloat(*GRID_RANGE, "m/s^2"),
     default=None,
     metavar="STEP",
     help="Also solve the feasibility grid inside each envelope with this step in "
@@ -151,7 +347,7 @@ def _grid_table(job) -> None:
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath(),
     default=None,
     help="HDF5 file (default: results/<name>_gg.h5); PNGs go beside it.",
 )
@@ -159,15 +355,15 @@ def _grid_table(job) -> None:
 def gg(
     configs: tuple[Path, ...],
     diff: Path | None,
-    speeds: str | None,
-    grid: str | None,
+    speeds: list[float] | None,
+    grid: float | None,
     phases: bool,
     output: Path | None,
 ) -> None:
     """QSS GG-V envelopes of one or more cars (thesis Chapter 5), solved by IPOPT."""
     from lsd_ocp.jobs import gg as job
 
-    sp = job.parse_speeds(speeds)
+    sp = speeds  # validated by SpeedList
     if phases:
         from lsd_ocp.jobs.handling import run_phases
 
@@ -218,7 +414,7 @@ def gg(
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath(),
     default=None,
     help="HDF5 file (default: results/<manoeuvre>_sim.h5); PNGs go beside it.",
 )
@@ -254,14 +450,14 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
 )
 @click.option(
     "--friction",
-    type=float,
+    type=FiniteFloat(*FRICTION_RANGE, ""),
     default=None,
     help="Road friction scale lambda_mu (Sec 7.3.1), e.g. 0.85.",
 )
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath(),
     default=None,
     help="HDF5 file (default: results/<track>_<method>.h5); PNGs go beside it.",
 )
@@ -333,7 +529,7 @@ def lap(
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath((".yaml", ".yml")),
     default=None,
     help="Differential YAML to write (default: <results>_fit.yaml); HDF5 and PNG go beside it.",
 )
@@ -383,7 +579,7 @@ def verify_failures(v: dict | None) -> list[str]:
 @click.argument("sweep_file", metavar="SWEEP.yaml", type=click.Path(path_type=Path))
 @click.option(
     "--workers",
-    type=click.IntRange(min=1),
+    type=FiniteInt(*WORKERS_RANGE),
     default=None,
     help="Local worker processes (default: the sweep file's, else all cores).",
 )
@@ -396,7 +592,7 @@ def verify_failures(v: dict | None) -> list[str]:
 @click.option(
     "-o",
     "--output",
-    type=click.Path(path_type=Path),
+    type=OutputPath(),
     default=None,
     help="HDF5 file (default: results/<name>_sweep.h5); re-running resumes it.",
 )

@@ -220,5 +220,7 @@ def plot_diff_map(diff_map: DiffMap, png_path: str | Path) -> Path:
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left")
     path = Path(png_path)
-    fig.savefig(path, dpi=110)
+    from lsd_ocp.results import save_figure  # atomic; staged with the run's HDF5
+
+    save_figure(fig, path, dpi=110)
     return path

@@ -14,13 +14,9 @@ _STYLES = ["-", "--", ":", "-."]
 
 
 def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    from lsd_ocp.results import save_figure  # atomic; staged with the run's other files
+
+    return save_figure(fig, path, dpi=120, bbox_inches="tight")
 
 
 def gg_envelopes(results: list, path: Path) -> Path:

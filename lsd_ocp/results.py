@@ -16,11 +16,12 @@ interrupted run never leaves a half-written result.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import functools
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ import h5py
 import numpy as np
 
 from lsd_ocp import __version__
+from lsd_ocp.errors import InputError, LsdOcpError
 
 
 @dataclass(frozen=True)
@@ -89,31 +91,298 @@ def _to_attr(value: Any) -> Any:
     return str(value)
 
 
-def write(path: str | Path, result: ResultFile) -> Path:
-    """Write ``result`` to ``path`` atomically (temporary file + rename); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+class WriteError(LsdOcpError):
+    """A result file could not be written (full disk, permissions, ...): exit code 1."""
+
+    def __init__(self, path: str | Path, exc: BaseException):
+        self.path = Path(path)
+        errno_ = getattr(exc, "errno", None)
+        reason = os.strerror(errno_) if isinstance(errno_, int) and errno_ else str(exc)
+        super().__init__(f"cannot write {path}: {reason or type(exc).__name__}")
+
+
+def _tmp_name(path: Path) -> Path:
+    """A fresh temporary name beside ``path`` that keeps its suffix (``.x.h5.<rand>.tmp.h5``)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
+                               dir=path.parent)
     os.close(fd)
+    return Path(tmp)
+
+
+class OutputSet:
+    """All files of one run, written to temporaries and renamed together by :meth:`commit`.
+
+    While an ``OutputSet`` is active (:func:`transaction`), :func:`write`,
+    :func:`save_figure` and :func:`write_text` write to a temporary file beside the target and
+    leave the target alone; :meth:`commit` then renames every temporary over its target.  If a
+    rename fails, the targets already renamed get their old content back (kept as hard links
+    until the end), so the set of files on disk is either all old or all new.  ``inputs``:
+    files the run read; a target that is one of them is refused (:class:`InputError`) before
+    any rename.
+    """
+
+    def __init__(self, inputs: Iterable[str | Path] = ()):
+        self.staged: list[tuple[Path, Path]] = []
+        self.inputs = [Path(p) for p in inputs]
+
+    def stage(self, path: Path) -> Path:
+        """The temporary file to write for ``path`` (registered for :meth:`commit`)."""
+        _refuse_input(path, self.inputs, "output")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = _tmp_name(path)
+        except OSError as exc:
+            raise WriteError(path, exc) from None
+        for t, f in self.staged:
+            if f == path:  # written twice in one run: the last write wins
+                t.unlink(missing_ok=True)
+        self.staged = [(t, f) for t, f in self.staged if f != path] + [(tmp, path)]
+        return tmp
+
+    def discard(self) -> None:
+        """Remove every temporary file; the targets are left as they were."""
+        for tmp, _ in self.staged:
+            tmp.unlink(missing_ok=True)
+        self.staged = []
+
+    def commit(self) -> list[Path]:
+        """Rename every temporary over its target (all or nothing); returns the targets."""
+        from lsd_ocp import interrupt
+
+        interrupt.check()
+        backups: dict[Path, Path] = {}
+        done: list[Path] = []
+        try:
+            for _, final in self.staged:
+                if final.is_file():
+                    bak = final.with_name(f".{final.name}.{os.getpid()}.bak.tmp")
+                    bak.unlink(missing_ok=True)
+                    try:
+                        os.link(final, bak)
+                        backups[final] = bak
+                    except OSError:
+                        pass  # no hard links here: the rename is still atomic per file
+            for tmp, final in self.staged:
+                try:
+                    os.replace(tmp, final)
+                except OSError as exc:
+                    raise WriteError(final, exc) from None
+                done.append(final)
+        except BaseException:
+            for final in done:  # put the old files back
+                with contextlib.suppress(OSError):
+                    if final in backups:
+                        os.replace(backups.pop(final), final)
+                    else:
+                        final.unlink()
+            self.discard()
+            raise
+        finally:
+            for bak in backups.values():
+                with contextlib.suppress(OSError):
+                    bak.unlink()
+        out = [f for _, f in self.staged]
+        self.staged = []
+        return out
+
+
+#: Directories whose files are not results (kernel and device interfaces).
+SYSTEM_DIRS = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
+def _same(a: Path, b: Path) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
     try:
-        with h5py.File(tmp, "w") as h5:
-            for k, v in {**provenance(), "kind": result.kind, **result.attrs}.items():
-                h5.attrs[k] = _to_attr(v)
-            for gname, variables in result.groups.items():
-                grp = h5 if gname in ("", "/") else h5.require_group(gname)
-                for k, v in result.group_attrs.get(gname, {}).items():
-                    grp.attrs[k] = _to_attr(v)
-                for vname, var in variables.items():
-                    _write_var(grp, vname, var)
-                _attach_scales(grp, variables)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _refuse_input(path: Path, inputs: Iterable[Path], option: str) -> None:
+    for inp in inputs:
+        if _same(path, inp):
+            raise InputError(f"{option}: {path} is an input of this run ({inp}); "
+                             "refusing to overwrite it, choose another file")
+
+
+def _unwritable(path: Path) -> str | None:
+    """Why ``path`` cannot be written as a result file, or None."""
+    if not path.name or path.name in (".", ".."):
+        return "not a file name"
+    real = Path(os.path.realpath(path))
+    for sysdir in SYSTEM_DIRS:
+        if real == sysdir or sysdir in real.parents:
+            return f"lies under {sysdir}, which holds no result files"
+    if os.path.lexists(path):
+        if path.is_dir():
+            return "is an existing directory"
+        if path.exists() and not path.is_file():
+            return "exists and is not a regular file"
+    parent = path.parent
+    while not os.path.lexists(parent) and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"{parent} is a file, not a directory"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"directory {parent} is not writable"
+    if os.path.lexists(path) and not os.access(path, os.W_OK):
+        return "is not writable"
+    return None
+
+
+def check_output(
+    path: str | Path,
+    derived: Iterable[str | Path] = (),
+    *,
+    option: str = "-o/--output",
+    inputs: Iterable[str | Path] = (),
+    suffixes: tuple[str, ...] | None = (".h5",),
+) -> Path:
+    """Check, before any work, that a run can write ``path`` and the files ``derived`` from it.
+
+    Refused, with an :class:`InputError` naming ``option`` and the path: an empty name, a
+    suffix not in ``suffixes`` (HDF5 results end in ``.h5``, so that the PNGs named after them
+    never collide with them), a path under /proc, /sys or /dev, an existing directory or
+    non-regular file, a path through a regular file, a directory that is not writable, two
+    outputs with the same name, and any output that is one of ``inputs`` (compared after
+    resolving symbolic links, and by inode).  Returns ``path`` as a :class:`Path`.
+    """
+    if str(path).strip() == "":
+        raise InputError(f"{option}: expected a file name, got an empty path")
+    if str(path).endswith(("/", os.sep)):
+        raise InputError(f"{option}: cannot write {path}: names a directory, not a file")
+    path = Path(path)
+    if suffixes and path.suffix.lower() not in suffixes:
+        raise InputError(f"{option}: {path}: expected a file name ending in "
+                         f"{' or '.join(suffixes)}, got {path.suffix or 'no suffix'!r}")
+    ins = [Path(p) for p in inputs]
+    seen: list[Path] = []
+    for out in (path, *(Path(d) for d in derived)):
+        why = _unwritable(out)
+        if why:
+            raise InputError(f"{option}: cannot write {out}: {why}")
+        _refuse_input(out, ins, option)
+        for other in seen:
+            if os.path.realpath(other) == os.path.realpath(out):
+                raise InputError(f"{option}: {out}: two outputs of this run have that name")
+        seen.append(out)
     return path
+
+
+_ACTIVE: list[OutputSet] = []
+
+
+@contextlib.contextmanager
+def transaction(inputs: Iterable[str | Path] = ()) -> Iterator[OutputSet]:
+    """Stage every file written inside the block; rename them all when it ends normally.
+
+    An exception (or Ctrl-C) inside the block removes the temporaries and leaves every old
+    file as it was.  Nested blocks stage into the outermost one.
+    """
+    if _ACTIVE:
+        yield _ACTIVE[-1]
+        return
+    outs = OutputSet(inputs)
+    _ACTIVE.append(outs)
+    try:
+        yield outs
+        _ACTIVE.pop()
+        outs.commit()
+    except BaseException:
+        if _ACTIVE and _ACTIVE[-1] is outs:
+            _ACTIVE.pop()
+        outs.discard()
+        raise
+
+
+@contextlib.contextmanager
+def direct() -> Iterator[None]:
+    """Within the block, files are written straight away (scratch files of a verify run)."""
+    saved = list(_ACTIVE)
+    _ACTIVE.clear()
+    try:
+        yield
+    finally:
+        _ACTIVE[:] = saved
+
+
+@contextlib.contextmanager
+def _target(path: Path) -> Iterator[Path]:
+    """Yield the temporary file to write for ``path``; staged or renamed into place after.
+
+    Any ``OSError`` (a full disk, a read-only directory, ...) becomes :class:`WriteError`
+    naming ``path``; the temporary never survives a failure.
+    """
+    from lsd_ocp import interrupt
+
+    outs = _ACTIVE[-1] if _ACTIVE else None
+    if outs is not None:
+        tmp = outs.stage(path)
+    else:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = _tmp_name(path)
+        except OSError as exc:
+            raise WriteError(path, exc) from None
+    try:
+        try:
+            yield tmp
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
+            if outs is None:
+                interrupt.check()
+                os.replace(tmp, path)
+        except OSError as exc:
+            raise WriteError(path, exc) from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        if outs is not None:
+            outs.staged = [(t, f) for t, f in outs.staged if t != tmp]
+        raise
+
+
+def write(path: str | Path, result: ResultFile) -> Path:
+    """Write ``result`` to ``path`` atomically (temporary file + rename); returns the path.
+
+    Inside a :func:`transaction` the rename waits for the end of the run.
+    """
+    path = Path(path)
+    with _target(path) as tmp, h5py.File(tmp, "w") as h5:
+        for k, v in {**provenance(), "kind": result.kind, **result.attrs}.items():
+            h5.attrs[k] = _to_attr(v)
+        for gname, variables in result.groups.items():
+            grp = h5 if gname in ("", "/") else h5.require_group(gname)
+            for k, v in result.group_attrs.get(gname, {}).items():
+                grp.attrs[k] = _to_attr(v)
+            for vname, var in variables.items():
+                _write_var(grp, vname, var)
+            _attach_scales(grp, variables)
+    return path
+
+
+def save_figure(fig: Any, path: str | Path, **savefig_kw: Any) -> Path:
+    """Save a matplotlib figure like :func:`write` (atomic, staged in a transaction)."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fmt = savefig_kw.pop("format", None) or (path.suffix[1:] or "png")
+    try:
+        with _target(path) as tmp:
+            fig.savefig(tmp, format=fmt, **savefig_kw)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a text file like :func:`write`; returns the file that holds the text now (the
+    temporary inside a transaction, which the run may read before it is renamed)."""
+    path = Path(path)
+    with _target(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return tmp if _ACTIVE and any(t == tmp for t, _ in _ACTIVE[-1].staged) else path
 
 
 def _write_var(grp: h5py.Group, name: str, var: Var) -> None:

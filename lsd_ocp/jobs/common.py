@@ -1,7 +1,9 @@
-"""Shared job steps: loading cars with their resolved YAML text, building models."""
+"""Shared job steps: loading cars with their resolved YAML text, building models, and checking
+output paths against the files a run reads (:func:`check_outputs`)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,9 @@ def load_car(path: str | Path, diff: str | Path | None = None) -> LoadedCar:
     data, src = load_data(path)
     if diff is not None:
         ddata, _ = load_data(diff)
+        from lsd_ocp.config.loader import expect_kind
+
+        expect_kind(ddata, diff, "differential", "--diff")
         if isinstance(data, dict):
             data = {**data, "differential": ddata}
             src.files[("differential",)] = Path(diff).resolve()
@@ -43,3 +48,62 @@ def build_models(car: Any, *, dynamic_diff: bool = False):
     diff = build_differential(car.differential, dynamic=dynamic_diff)
     bias = "input" if diff.is_locked else "model"
     return build_vehicle(car, tyre, diff, bias=bias), tyre
+
+
+def _data_files(data: Any) -> Iterable[Path]:
+    """The data files (``.tir``, ``.csv``, ...) a loaded tree names (absolute after loading)."""
+    from lsd_ocp.config.loader import PATH_SUFFIXES
+
+    if isinstance(data, dict):
+        for v in data.values():
+            yield from _data_files(v)
+    elif isinstance(data, list):
+        for v in data:
+            yield from _data_files(v)
+    elif isinstance(data, str) and data.lower().endswith(PATH_SUFFIXES) and "\n" not in data:
+        p = Path(data)
+        if p.is_absolute() and p.is_file():
+            yield p
+
+
+def input_files(*paths: str | Path | None) -> list[Path]:
+    """Every file a run reads from ``paths``: the files themselves, the section YAMLs they
+    embed and the ``.tir`` / ``.csv`` files these name (``None`` entries and words such as
+    ``open`` that are not files are skipped; a file that does not load adds only itself)."""
+    from lsd_ocp.config.loader import load_data
+
+    out: list[Path] = []
+    for p in paths:
+        if p is None or not Path(p).is_file():
+            continue
+        p = Path(p)
+        out.append(p.resolve())
+        if p.suffix.lower() not in (".yaml", ".yml"):
+            continue
+        try:
+            data, src = load_data(p)
+        except Exception:  # the run's own load reports what is wrong with it
+            continue
+        out += [f for f in src.files.values() if Path(f).is_file()]
+        out += list(_data_files(data))
+    return list(dict.fromkeys(out))
+
+
+def check_outputs(
+    output: str | Path,
+    derived: Iterable[str | Path] = (),
+    *,
+    inputs: Iterable[str | Path | None] = (),
+    option: str = "-o/--output",
+    suffixes: tuple[str, ...] | None = (".h5",),
+) -> Path:
+    """Check, before any work, that a run may write ``output`` and ``derived`` (its PNGs, ...).
+
+    ``inputs`` are the files named on the command line; the files they embed or reference
+    are added (:func:`input_files`).  Raises :class:`~lsd_ocp.errors.InputError` naming
+    ``option`` and the path (see :func:`lsd_ocp.results.check_output`).
+    """
+    from lsd_ocp.results import check_output
+
+    return check_output(output, derived, option=option, inputs=input_files(*inputs),
+                        suffixes=suffixes)

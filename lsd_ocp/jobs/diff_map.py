@@ -7,6 +7,7 @@ from typing import Any
 
 from lsd_ocp import results
 from lsd_ocp.config.loader import dump_resolved, load_data, validate
+from lsd_ocp.jobs.common import check_outputs
 
 
 def _load_diff(path: Path) -> tuple[Any, str, Any]:
@@ -34,9 +35,10 @@ def write_diff_map(
 
     config = Path(config)
     diff_cfg, name, data = _load_diff(config)
-    dmap = compute_diff_map(diff_cfg)
     h5 = Path(output) if output is not None else Path(f"{config.stem}_diff_map.h5")
     png = h5.with_suffix(".png")
+    check_outputs(h5, [png], inputs=[config])
+    dmap = compute_diff_map(diff_cfg)
     groups: dict[str, dict[str, results.Var]] = {"diff_map": {}}
     for key, (array, units, dims) in dmap.arrays().items():
         groups["diff_map"][key] = results.Var(array, units, tuple(dims))

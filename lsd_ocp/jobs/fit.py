@@ -40,6 +40,7 @@ from lsd_ocp.fit.plate_fit import (
     speed_trend,
 )
 from lsd_ocp.fit.plots import plot_fit
+from lsd_ocp.jobs.common import check_outputs
 
 __all__ = ["FitJob", "run_fit"]
 
@@ -246,6 +247,13 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
 
     t0 = time.perf_counter()
     src = Path(results_path)
+    yaml_path = (Path(output_yaml) if output_yaml is not None
+                 else src.with_name(f"{src.stem}_fit.yaml"))
+    stem = yaml_path.with_suffix("")
+    h5_path = (stem.with_name(f"{stem.name}.h5") if yaml_path.suffix != ".h5"
+               else stem.with_name(f"{stem.name}_fit.h5"))
+    check_outputs(yaml_path, [h5_path, stem.with_name(f"{stem.name}.png")], inputs=[src],
+                  suffixes=(".yaml", ".yml"))
     cloud = extract_cloud(src)
     base = _base_config(cloud)
     try:
@@ -270,9 +278,6 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
         if len(bin_fits) >= 2:
             trend = speed_trend(bin_speeds, bin_fits)
 
-    yaml_path = (Path(output_yaml) if output_yaml is not None
-                 else src.with_name(f"{src.stem}_fit.yaml"))
-    stem = yaml_path.with_suffix("")
     plate = _plate_yaml(fit, base)
     PlateConfig.model_validate(plate)  # what we write must load as it is
     quality = (f"RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over "
@@ -285,10 +290,7 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
               "negative preload means the ramp already locks at zero input torque "
               "(docs/fit.md).\n")
     text = header + yaml.safe_dump(plate, sort_keys=False)
-    yaml_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = yaml_path.with_name(f".{yaml_path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(yaml_path)
+    written = results.write_text(yaml_path, text)  # the temporary file until the run ends
 
     t_max = max(float(np.abs(cloud.T_in).max()) * 1.05, 100.0)
     grid = np.linspace(-t_max, t_max, 401)
@@ -298,7 +300,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
 
     check = None
     if verify:
-        check = _verify(cloud, yaml_path)
+        with results.direct():  # the verify runs write scratch files of their own
+            check = _verify(cloud, written)
 
     V = results.Var
     rows = list(_PARAM_ROWS)
@@ -366,8 +369,7 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
                              "name": cloud.attrs.get("name", "")}
     if check is not None:
         attrs["verify"] = yaml.safe_dump(check, sort_keys=False)
-    h5 = results.write(stem.with_name(f"{stem.name}.h5") if yaml_path.suffix != ".h5"
-                       else stem.with_name(f"{stem.name}_fit.h5"),
+    h5 = results.write(h5_path,
                        results.ResultFile(kind="fit", groups=groups, group_attrs=gattrs,
                                           attrs=attrs))
     png = plot_fit(cloud, curves, stem.with_name(f"{stem.name}.png"),

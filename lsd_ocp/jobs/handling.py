@@ -13,7 +13,7 @@ import numpy as np
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models, load_car
+from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, load_car
 from lsd_ocp.qss.gg import GGResult
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import (
@@ -209,6 +209,8 @@ def run_grid(
     if len(set(names)) != len(names):
         names = [f"{n}_{i}" for i, n in enumerate(names)]
     base = Path(output) if output is not None else Path("results") / f"{names[0]}_gg.h5"
+    check_outputs(base, [base.with_name(f"{base.stem}_{n}.h5") for n in names
+                         if len(loaded) > 1], inputs=[*configs, diff])
     jobs = []
     for lc, name in zip(loaded, names, strict=True):
         bar = progress_factory(None, name) if progress_factory else None
@@ -355,12 +357,12 @@ def run_phases(
         names = stems
     if len(set(names)) != len(names):
         names = [f"{n}_{i}" for i, n in enumerate(names)]
+    base = Path(output) if output is not None else Path("results") / "phases.h5"
+    txt = base.with_name(base.stem + "_phases.txt")
+    check_outputs(base, [txt], inputs=configs)
     rows = compute_phases(loaded, names, speeds)
     text = format_phase_table(rows)
-    base = Path(output) if output is not None else Path("results") / "phases.h5"
-    base.parent.mkdir(parents=True, exist_ok=True)
-    txt = base.with_name(base.stem + "_phases.txt")
-    txt.write_text(text)
+    results.write_text(txt, text)
     rf = results.ResultFile(
         kind="phases",
         groups={"phases": phases_group(rows)},
@@ -431,6 +433,8 @@ def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
 
     t0 = time.perf_counter()
     man = load_manoeuvre(manoeuvre_path)
+    out = Path(output) if output is not None else Path("results") / f"{man.name}_sim.h5"
+    check_outputs(out, [out.with_suffix(".png")], inputs=[manoeuvre_path])
     track = man.path.build(man.name)
     target, t_end, _ = _speed_target(man, track)
     duration = man.sim.duration or t_end
@@ -467,7 +471,6 @@ def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
                 f"{res.difference_percent[k]:9.2f}"
             )
     table = "\n".join(lines)
-    out = Path(output) if output is not None else Path("results") / f"{man.name}_sim.h5"
     V = results.Var
     grp = {}
     for name, unit in res.UNITS.items():

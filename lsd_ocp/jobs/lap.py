@@ -12,7 +12,7 @@ import numpy as np
 from lsd_ocp import plots, results
 from lsd_ocp.config.loader import dump_resolved, load_data, validate
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models
+from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs
 from lsd_ocp.jobs.gg import to_result_file
 from lsd_ocp.qss.gg import GGResult, GGSolver
 from lsd_ocp.qss.lap import QSSLap, qss_lap
@@ -84,6 +84,9 @@ def run_qss(
             "active differential (--diff configs/diffs/active.yaml)"
         )
     cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss")
+    out = Path(output) if output is not None else Path("results") / f"{cfg.name}_qss.h5"
+    check_outputs(out, [out.with_name(out.stem + "_speed.png"),
+                        out.with_name(out.stem + "_map.png")], inputs=[path, diff])
     track = cfg.source.build(cfg.name)
     car = cfg.vehicle
     speeds = cfg.qss.speeds or default_map_speeds(car)
@@ -111,7 +114,6 @@ def run_qss(
     job = LapJob(
         name=cfg.name, lap=lap, ggv=ggv, track=track, map_time=map_time, lap_time_wall=lap_wall
     )
-    out = Path(output) if output is not None else Path("results") / f"{cfg.name}_qss.h5"
     job.files.append(results.write(out, _result_file(job, cfg, text, path)))
     job.files.extend(
         plots.qss_lap(

@@ -285,6 +285,7 @@ def run_transient(
         IPOPT did not converge (raised after the file, marked unconverged, is written).
     """
     from lsd_ocp.config.ocp import TransientSettings
+    from lsd_ocp.jobs.common import check_outputs
     from lsd_ocp.jobs.lap import load_lap_config
     from lsd_ocp.ocp import plots as ocp_plots
     from lsd_ocp.ocp.result import GROUP
@@ -300,15 +301,17 @@ def run_transient(
     elif diff_file is not None:
         st = st.model_copy(update={"diff": "car"})
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
+    out = Path(output) if output is not None else (
+        Path("results") / f"{cfg.name}_transient_{mode}.h5"
+    )
+    check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in ("map", "traces", "wear")],
+                  inputs=[path, diff_file])
     track = cfg.source.build(cfg.name)
     try:
         result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
                                                       friction=cfg.friction, progress=progress)
     except InputError as exc:  # a setting of the track file's transient section
         raise InputError(f"{path}: {exc}") from None
-    out = Path(output) if output is not None else (
-        Path("results") / f"{cfg.name}_transient_{mode}.h5"
-    )
     variables, gattrs = result.to_group()
     rf = results.ResultFile(
         kind="lap",

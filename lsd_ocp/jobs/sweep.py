@@ -17,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from lsd_ocp.errors import InputError
+from lsd_ocp.jobs.common import check_outputs
+from lsd_ocp.results import WriteError
 from lsd_ocp.sweep import plots as sweep_plots
 from lsd_ocp.sweep.run import execute
 from lsd_ocp.sweep.spec import Sweep, load_sweep
@@ -96,6 +98,8 @@ def run_sweep(
     sweep = load_sweep(path)
     spec = sweep.spec
     out = Path(output or spec.output or Path("results") / f"{spec.name}_sweep.h5")
+    check_outputs(out, inputs=[path], option="-o/--output" if output else
+                  f"{path}: output" if spec.output else "-o/--output (default)")
     obj_name, obj_units, sense = spec.objective
     store = SweepStore(
         out, base_hash=sweep.base_hash(), parameters=sweep.parameters,
@@ -122,13 +126,18 @@ def run_sweep(
         store.add(rec)
         n_run += 1
 
+    created = not store.path.exists()
     try:
-        if not store.path.exists():
+        if created:
             store.write()  # an empty file marks the output as this sweep's
         execute(items, metric, on_record,
                 workers=workers if workers is not None else spec.workers,
                 scheduler=scheduler if scheduler is not None else spec.scheduler,
                 batch_size=spec.batch_size, progress=bar)
+    except BaseException:
+        if created and n_run == 0:  # e.g. an unreachable scheduler: leave no file behind
+            store.path.unlink(missing_ok=True)
+        raise
     finally:
         if bar is not None and hasattr(bar, "close"):
             bar.close()
@@ -144,6 +153,8 @@ def run_sweep(
     job.files.append(store.path)
     try:
         job.files.extend(sweep_plots.plot_sweep(sweep, records, out))
+    except WriteError:  # a full disk: exit 1 with its one line
+        raise
     except Exception as exc:  # plots are a by-product: never lose the sweep over them
         raise InputError(f"{out}: results written, but plotting failed: {exc}") from exc
     return job

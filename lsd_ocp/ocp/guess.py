@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from lsd_ocp import interrupt
 from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.vehicle import chassis_params
 
@@ -106,6 +107,7 @@ def bounded_least_squares(A: Any, b: np.ndarray, lo: np.ndarray, hi: np.ndarray)
         "mu_strategy": "adaptive", "max_iter": 500}}
     solver = ca.nlpsol("min_curvature_qp", "ipopt", {"x": x, "f": f}, opts)
     sol = solver(x0=np.clip(0.0, lo, hi), lbx=lo, ubx=hi)
+    interrupt.check()  # CasADi swallows a Ctrl-C during the solve (lsd_ocp.interrupt)
     status = solver.stats().get("return_status", "unknown")
     if not solver.stats().get("success", False):
         raise RuntimeError(f"minimum-curvature line: IPOPT did not converge ({status})")

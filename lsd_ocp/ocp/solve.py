@@ -27,6 +27,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from lsd_ocp import interrupt
 from lsd_ocp.ocp.cache import StructureCache
 
 __all__ = ["HSL_SOLVERS", "SolveOutcome", "build_solver", "check_linear_solver", "clear_cache",
@@ -241,6 +242,7 @@ def solve(problem: Any, ipopt: Any, *, x0: np.ndarray | None = None,
         args["lam_g0"] = lam_g0
     t0 = time.perf_counter()
     sol = solver(**args)
+    interrupt.check()  # CasADi swallows a Ctrl-C during the solve (lsd_ocp.interrupt)
     dt = time.perf_counter() - t0
     stats = dict(solver.stats())
     status = str(stats.get("return_status", "unknown"))

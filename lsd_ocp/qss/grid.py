@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from lsd_ocp import interrupt
 from lsd_ocp.models.smooth import EPS_UNIT, smooth_relu
 from lsd_ocp.qss.envelope import GGVMap
 from lsd_ocp.qss.gg_problem import POINT_OUTPUTS, build_gg_problem, initial_guess
@@ -188,6 +189,7 @@ class FeasibilitySolver:
         pr = self.problem
         t0 = time.perf_counter()
         z = np.asarray(rf(z0, p)).ravel()
+        interrupt.check()  # a Ctrl-C that CasADi caught (lsd_ocp.interrupt)
         g, geq = (np.asarray(v).ravel() for v in g_all(z, p))
         dt = time.perf_counter() - t0
         ok = (np.all(np.isfinite(z)) and np.max(np.abs(geq)) < 1e-8

@@ -15,6 +15,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from lsd_ocp import interrupt
+
 
 @dataclass(frozen=True)
 class Problem:
@@ -160,6 +162,7 @@ class Solver:
             args["lam_g0"] = lam_g0
         t0 = time.perf_counter()
         out = solver(**args)
+        interrupt.check()  # CasADi swallows a Ctrl-C during the solve (lsd_ocp.interrupt)
         elapsed = time.perf_counter() - t0
         try:
             stats = solver.stats()

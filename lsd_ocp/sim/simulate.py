@@ -26,6 +26,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
+from lsd_ocp import interrupt
 from lsd_ocp.errors import InputError
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.linear import build_linearisation, dominant_eig, linearise_points
@@ -182,6 +183,7 @@ class Simulator:
             u = np.r_[delta, max(u_tb, 0.0), max(-u_tb, 0.0), self.diff_inputs]
             pk = np.r_[u, self.lam]
             zk = np.asarray(self.G(zk, np.r_[xk, pk])).ravel()
+            interrupt.check()  # a Ctrl-C that CasADi caught (lsd_ocp.interrupt)
             o = self.out(xk, zk, pk)
             kappa = np.asarray(o[2]).ravel()
             for key, val in (("t", t), ("x", xk.copy()), ("z", zk.copy()), ("u", u),

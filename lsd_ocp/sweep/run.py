@@ -54,6 +54,9 @@ __all__ = [
 #: A task item: (point key, point values, car data, track data or None).
 Task = tuple[str, dict[str, Any], dict[str, Any], dict[str, Any] | None]
 
+#: How long to try to reach a Dask scheduler before giving up (a Dask duration).
+SCHEDULER_TIMEOUT = "20s"
+
 #: Solvers and tracks kept per worker process (least recently used dropped first).
 CACHE_SIZE = 4
 _CACHE: OrderedDict[tuple[str, str], Any] = OrderedDict()
@@ -307,8 +310,8 @@ def make_executor(workers: int | None = None,
             raise InputError("running on a Dask scheduler needs dask.distributed: "
                              "pip install 'lsd-ocp[dask]'") from None
         try:
-            client = Client(scheduler, timeout="20s", set_as_default=False)
-        except OSError as exc:
+            client = Client(scheduler, timeout=SCHEDULER_TIMEOUT, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
             raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
         slots = max(1, sum(client.nthreads().values()))
         ex = client.get_executor(pure=False)
