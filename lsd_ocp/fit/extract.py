@@ -31,7 +31,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from pydantic import ValidationError
 
 from lsd_ocp import results
@@ -121,13 +120,18 @@ def _config(attrs: dict[str, Any], path: Path) -> dict[str, Any]:
     if not isinstance(text, str) or not text.strip():
         raise InputError(f"{path}: root attribute config_yaml: expected the source's config as "
                          "YAML text, got an empty value")
+    from lsd_ocp.config.loader import parse_yaml  # the loader's limits (aliases, depth, keys)
+    from lsd_ocp.errors import ConfigError
+
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" (line {mark.line + 1})" if mark is not None else ""
-        raise InputError(f"{path}: root attribute config_yaml: not valid YAML{at}; the file "
-                         "is damaged, re-run the source job") from None
+        data, _ = parse_yaml(text, "config_yaml")
+    except ConfigError as exc:
+        what = exc.messages[0].removeprefix("config_yaml").lstrip(":")
+        line, _, why = what.partition(": ")
+        at = f" (line {line})" if line.isdigit() else ""
+        raise InputError(f"{path}: root attribute config_yaml: not valid YAML{at}: "
+                         f"{why if line.isdigit() else what.strip()}; the file is damaged, "
+                         "re-run the source job") from None
     except Exception:
         raise InputError(f"{path}: root attribute config_yaml: not valid YAML; the file is "
                          "damaged, re-run the source job") from None
