@@ -470,6 +470,12 @@ def lap(
 
     if friction is not None and not (0.0 < friction <= 2.0):
         raise InputError(f"--friction: expected a scale in (0, 2], got {friction:g}")
+    if diff is not None and str(diff) == "optimal":  # T_lock is a control: only the OCP has it
+        if method == "qss":
+            raise InputError("--diff optimal needs --method transient (the locking torque is a "
+                             "control of the transient OCP); the QSS optimum is the active "
+                             "differential (--diff configs/diffs/active.yaml)")
+        method = "transient"
     method = method or job.track_method(track)
     if method == "transient":
         try:
@@ -510,11 +516,8 @@ def lap(
         f"  GG-V map {result.map_time:.2f} s ({len(result.ggv.speeds)} speeds), "
         f"speed profile {result.lap_time_wall:.3f} s"
     )
-    if lp.outside_map:
-        click.echo(
-            f"  note: {lp.outside_map} points lie outside the map's speed range "
-            "(nearest envelope used)"
-        )
+    for line in result.warnings:
+        click.echo(f"warning: {line}", err=True)
     for path in result.files:
         click.echo(f"wrote {path}")
     if result.ggv.n_failed:
@@ -575,7 +578,31 @@ def verify_failures(v: dict | None) -> list[str]:
     return bad
 
 
-@main.command()
+def sweep_metrics() -> list[tuple[str, str]]:
+    """(``metric.type``, summary) of every metric a sweep file accepts, read off its schema."""
+    import typing
+
+    from lsd_ocp.sweep.spec import Metric
+
+    (union, *_) = typing.get_args(Metric)
+    out = []
+    for model in typing.get_args(union):
+        (name,) = typing.get_args(model.model_fields["type"].annotation)
+        doc = " ".join((model.__doc__ or "").split("\n\n")[0].split())
+        out.append((str(name), doc))
+    return out
+
+
+class _SweepCommand(click.Command):
+    """The ``sweep`` command: its help ends with the metrics of the sweep schema."""
+
+    def format_epilog(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        with formatter.section("Metrics (metric.type)"):
+            formatter.write_dl(sweep_metrics())
+        super().format_epilog(ctx, formatter)
+
+
+@main.command(cls=_SweepCommand)
 @click.argument("sweep_file", metavar="SWEEP.yaml", type=click.Path(path_type=Path))
 @click.option(
     "--workers",

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from pydantic import ValidationError
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
@@ -279,7 +280,11 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
             trend = speed_trend(bin_speeds, bin_fits)
 
     plate = _plate_yaml(fit, base)
-    PlateConfig.model_validate(plate)  # what we write must load as it is
+    try:
+        PlateConfig.model_validate(plate)  # what we write must load as it is
+    except ValidationError as exc:  # the fit keeps to the schema's bounds; a safety net
+        raise InputError(f"{src}: the plate fitted to this source is not a valid differential "
+                         f"({first_error(exc)}); nothing written") from None
     quality = (f"RMSE {fit.rmse:.1f} Nm, NMSE {fit.nmse:.2f} % (Eq 3.47) over "
                f"{fit.n_slipping} slipping points; {100.0 * fit.locked_met:.0f} % of the "
                f"{fit.n_locked} locked needs met" if fit.censored else

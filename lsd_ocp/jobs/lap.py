@@ -1,4 +1,13 @@
-"""``lsd-ocp lap``: lap times on a track file (QSS method of thesis Sec 5.3)."""
+"""``lsd-ocp lap``: lap times on a track file (QSS method of thesis Sec 5.3).
+
+:func:`build_lap_track` is the one place a track file's geometry is built (``lap`` with either
+method and ``check`` call it), so whatever ``lap`` rejects, ``check`` rejects too; its errors
+name the YAML file and the key of the track source (``source.file``, ``source.closed``, ...).
+
+Where the QSS lap's speed leaves the GG-V map's speed range (slow hairpins below the lowest
+map speed, typically), the nearest envelope is used and the job warns (``LapJob.warnings``);
+the map is not extended, so a lap's result depends only on the speeds the file asks for.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +19,13 @@ from typing import Any
 import numpy as np
 
 from lsd_ocp import plots, results
-from lsd_ocp.config.loader import dump_resolved, load_data, validate
+from lsd_ocp.config.loader import Source, dump_resolved, load_data, validate
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs
 from lsd_ocp.jobs.gg import to_result_file
 from lsd_ocp.qss.gg import GGResult, GGSolver
 from lsd_ocp.qss.lap import QSSLap, qss_lap
+from lsd_ocp.track import Track, TrackError, _where
 
 
 @dataclass
@@ -29,6 +39,7 @@ class LapJob:
     files: list[Path] = field(default_factory=list)
     map_time: float = 0.0
     lap_time_wall: float = 0.0
+    warnings: list[str] = field(default_factory=list)
 
 
 def load_lap_config(
@@ -42,6 +53,7 @@ def load_lap_config(
     from lsd_ocp.config.lap import LapConfig
 
     data, src = load_data(path)
+    _SOURCES[str(Path(path).resolve())] = src  # where each key is, for geometry errors
     if isinstance(data, dict):
         if diff is not None:
             ddata = {"type": str(diff)} if str(diff) in ("open", "locked") else load_data(diff)[0]
@@ -54,6 +66,68 @@ def load_lap_config(
         if method is not None:
             data["method"] = method
     return validate(data, LapConfig, src), dump_resolved(data)
+
+
+#: Default key of a track source's data, by source type (its file or its segment list).
+_DATA_KEY = {"csv": "file", "logged": "file", "segments": "segments"}
+
+
+#: Key locations of the track files loaded by :func:`load_lap_config` (resolved path -> Source).
+_SOURCES: dict[str, Source] = {}
+
+
+def _located(
+    path: str | Path, key: tuple[str, ...], message: str, src: Source | None = None
+) -> InputError:
+    """An error ``file:line: key.path: message`` for a key of the track file ``path``."""
+    try:
+        src = src or _SOURCES.get(str(Path(path).resolve())) or load_data(path)[1]
+        f, line = src.locate(key)
+    except Exception:  # the file loaded a moment ago; fall back to naming it
+        f, line = Path(path), None
+    where = f"{_where(Path(f))}{f':{line}' if line else ''}"
+    return InputError(f"{where}: {'.'.join(key)}: {message}")
+
+
+def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Track:
+    """The track of a validated track file ``cfg`` (read from ``path``), as ``lap`` drives it.
+
+    Also checks the lap settings that need the file: an empty ``qss.speeds`` is an error (it
+    would silently become the default speeds).
+
+    Raises
+    ------
+    InputError
+        Naming the YAML file holding the key (the track file or its source file) and the key.
+    """
+    speeds = cfg.qss.speeds
+    if speeds is not None and len(speeds) == 0:
+        raise _located(
+            path, ("qss", "speeds"),
+            "expected a list of increasing speeds in m/s for the GG-V map, got an empty list "
+            "(leave the key out for the default speeds)", src,
+        )
+    return build_source_track(path, cfg.source, cfg.name, src=src)
+
+
+def build_source_track(
+    path: str | Path,
+    source: Any,
+    name: str,
+    prefix: tuple[str, ...] = ("source",),
+    src: Source | None = None,
+) -> Track:
+    """``source.build(name)``, its errors located at ``prefix + (key,)`` of the file ``path``."""
+    try:
+        return source.build(name)
+    except TrackError as exc:
+        key = exc.key or _DATA_KEY.get(source.type, "file")
+        if key in ("width_left", "width_right") and getattr(source, "width", None):
+            key = "width"
+        msg = str(exc)
+        if msg.startswith(f"{name}: "):  # the track name: the file says it better
+            msg = msg[len(name) + 2 :]
+        raise _located(path, (*prefix, key), msg, src) from None
 
 
 def track_method(path: str | Path) -> str:
@@ -87,9 +161,9 @@ def run_qss(
     out = Path(output) if output is not None else Path("results") / f"{cfg.name}_qss.h5"
     check_outputs(out, [out.with_name(out.stem + "_speed.png"),
                         out.with_name(out.stem + "_map.png")], inputs=[path, diff])
-    track = cfg.source.build(cfg.name)
+    track = build_lap_track(path, cfg)
     car = cfg.vehicle
-    speeds = cfg.qss.speeds or default_map_speeds(car)
+    speeds = cfg.qss.speeds if cfg.qss.speeds is not None else default_map_speeds(car)
     settings = car.gg.model_copy(update={"points": cfg.qss.points})
     vm, tyre = build_models(car)
     t0 = time.perf_counter()
@@ -114,6 +188,8 @@ def run_qss(
     job = LapJob(
         name=cfg.name, lap=lap, ggv=ggv, track=track, map_time=map_time, lap_time_wall=lap_wall
     )
+    if lap.outside_map:
+        job.warnings.append(outside_map_warning(lap, ggv.speeds))
     job.files.append(results.write(out, _result_file(job, cfg, text, path)))
     job.files.extend(
         plots.qss_lap(
@@ -125,6 +201,18 @@ def run_qss(
         )
     )
     return job
+
+
+def outside_map_warning(lap: QSSLap, map_speeds: Any) -> str:
+    """One line: how many points of the lap lie outside the map's speed range, and where."""
+    lo, hi = float(np.min(map_speeds)), float(np.max(map_speeds))
+    below = int(np.sum(lap.U < lo - 1e-9))
+    above = int(np.sum(lap.U > hi + 1e-9))
+    parts = ([f"{below} below {lo:g} m/s (down to {float(lap.U.min()):.1f})"] if below else [])
+    parts += [f"{above} above {hi:g} m/s (up to {float(lap.U.max()):.1f})"] if above else []
+    return (f"{lap.outside_map} of {lap.U.size} points of the lap lie outside the GG-V map's "
+            f"speed range {lo:g}-{hi:g} m/s ({', '.join(parts)}); the nearest envelope is used "
+            "there: widen qss.speeds to cover them")
 
 
 def _result_file(job: LapJob, cfg, text: str, path) -> results.ResultFile:

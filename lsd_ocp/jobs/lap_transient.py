@@ -286,7 +286,7 @@ def run_transient(
     """
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.jobs.common import check_outputs
-    from lsd_ocp.jobs.lap import load_lap_config
+    from lsd_ocp.jobs.lap import build_lap_track, load_lap_config
     from lsd_ocp.ocp import plots as ocp_plots
     from lsd_ocp.ocp.result import GROUP
 
@@ -306,7 +306,7 @@ def run_transient(
     )
     check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in ("map", "traces", "wear")],
                   inputs=[path, diff_file])
-    track = cfg.source.build(cfg.name)
+    track = build_lap_track(path, cfg)
     try:
         result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
                                                       friction=cfg.friction, progress=progress)
