@@ -114,6 +114,9 @@ CLOSED_GAP_SPACINGS = 4.0
 #: (The racetrack-database circuits close within one spacing: 5 m apart, 5 m end gap.)
 #: Largest ratio of one point spacing to the median spacing (rows out of order or missing).
 MAX_SPACING_RATIO = 50.0
+#: Largest ratio of a centreline's length to the perimeter of its bounding box (the
+#: racetrack-database circuits: 0.75-1.32; rows in random order: about 100).
+MAX_LENGTH_TO_PERIMETER = 8.0
 #: Most samples of the output grid (length / step).
 MAX_SAMPLES = 1_000_000
 
@@ -1145,6 +1148,13 @@ def track_from_centreline(
             f"{where}: points {i} and {i + 1} are {chord[i]:.1f} m apart, "
             f"{chord[i] / median:.0f} times the median spacing {median:.3g} m: rows out of "
             "order or missing?"
+        )
+    perimeter = 2.0 * float(np.ptp(x) + np.ptp(y))
+    if scale > MAX_LENGTH_TO_PERIMETER * perimeter:
+        raise TrackError(
+            f"{where}: the points zigzag: their polyline is {scale / perimeter:.0f} times as "
+            f"long as the perimeter of their bounding box (a circuit: about 1, at most "
+            f"{MAX_LENGTH_TO_PERIMETER:g}): rows out of order?"
         )
     if closed:
         gap = math.hypot(x[-1] - x[0], y[-1] - y[0])
