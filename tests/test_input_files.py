@@ -598,3 +598,74 @@ def test_static_wheel_loads_far_from_fnomin_warn(work):
         assert bool(msgs) == warns, (fnomin, msgs)
     code, _, warnings_, out = run(["check", car], work / "cwd")
     assert code == 0 and len(warnings_) == 1 and "sample.tir: FNOMIN" in warnings_[0], out
+
+
+# (file relative to the copied tree, the line to replace, its new value, the key, the kinds)
+EMBEDDED_WRONG_KIND = [
+    ("configs/rwd_touring_car.yaml", "tyre:", "diffs/plate.yaml", "tyre", "differential", "tyre"),
+    (
+        "configs/rwd_touring_car.yaml",
+        "differential:",
+        "tyres/racing_slick.yaml",
+        "differential",
+        "tyre",
+        "differential",
+    ),
+    (
+        "configs/rwd_touring_car.yaml",
+        "differential:",
+        "../tracks/sources/bend_90.yaml",
+        "differential",
+        "track source",
+        "differential",
+    ),
+    (
+        "tracks/bend_90.yaml",
+        "vehicle:",
+        "../configs/diffs/plate.yaml",
+        "vehicle",
+        "differential",
+        "car",
+    ),
+    (
+        "tracks/bend_90.yaml",
+        "source:",
+        "../configs/rwd_touring_car.yaml",
+        "source",
+        "car",
+        "track source",
+    ),
+    (
+        "tracks/manoeuvres/skid_pan.yaml",
+        "path:",
+        "../bend_90.yaml",
+        "path",
+        "track",
+        "track source",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("rel", "key", "value", "name", "found", "want"), EMBEDDED_WRONG_KIND, ids=lambda v: str(v)
+)
+def test_a_section_given_as_a_file_of_the_wrong_kind(rel, key, value, name, found, want, tmp_path):
+    shutil.copytree(CONFIGS, tmp_path / "configs")
+    shutil.copytree(ROOT / "tracks", tmp_path / "tracks")
+    (tmp_path / "cwd").mkdir()
+    f = tmp_path / rel
+    f.write_text(
+        "".join(
+            f"{key} {value}\n" if ln.startswith(key) else ln
+            for ln in f.read_text().splitlines(True)
+        )
+    )
+    a = "an" if found[0] in "aeiou" else "a"
+    msg = assert_one_line_error(
+        ["check", f],
+        tmp_path / "cwd",
+        f"{name}: ",
+        Path(value).name,
+        f"is {a} {found} file; expected",
+    )
+    assert msg.endswith(f"{want} file here")

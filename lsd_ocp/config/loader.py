@@ -724,13 +724,60 @@ def _missing_tag(kind: str) -> str | None:
     )
 
 
+def _kind_of_type(tp: Any) -> str | None:
+    """The kind (:data:`KINDS`) whose schema is the type ``tp`` (a field annotation)."""
+    if tp is None:
+        return None
+    ids = {id(m) for m in _members(tp)}
+    return next((k for k, v in _kind_schemas().items() if {id(m) for m in _members(v)} == ids),
+                None)  # fmt: skip
+
+
+def _field_type(schema: Any, path: KeyPath) -> Any:
+    """The annotation of the field at ``path`` of ``schema`` (None through unions or lists)."""
+    current = schema
+    for part in path:
+        members = _members(current)
+        model = members[0] if len(members) == 1 else None
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        fld = model.model_fields.get(part) if isinstance(part, str) else None
+        if fld is None:
+            return None
+        current = fld.annotation
+    return current
+
+
+def _embedded_kind_errors(data: Any, schema: Any, src: Source) -> dict[KeyPath, str]:
+    """One line per section given as a file of the wrong kind (a track file as a car's
+    ``differential``), keyed by the section's key path."""
+    out: dict[KeyPath, str] = {}
+    for prefix, file in src.files.items():
+        if not prefix:
+            continue
+        want = _kind_of_type(_field_type(schema, prefix))
+        sub = data
+        for part in prefix:
+            sub = sub.get(part) if isinstance(sub, Mapping) else None
+        found = detect_kind(sub)
+        if want is None or found is None or found == want:
+            continue
+        parent = max((p for p in src.files if p == prefix[: len(p)] and p != prefix), key=len)
+        out[prefix] = (
+            f"{_display(src.files[parent])}: {_key_str(prefix)}: {_display(file)} is "
+            f"{_a(found)} file; expected {_a(want)} file here"
+        )
+    return out
+
+
 def validate(data: Any, schema: Any, src: Source) -> Any:
     """Validate merged data against ``schema`` (a model class or an annotated union type),
     converting every error to one line.
 
     When ``data`` is the whole content of a file (as :func:`load_data` returns it) and does not
     validate, a file of another kind (:func:`detect_kind`) gets the one line of
-    :func:`kind_error` instead of one line per key.
+    :func:`kind_error` instead of one line per key; so does a section given as the path of a
+    file of the wrong kind (``differential: track.yaml``).
     """
     f, _ = src.locate(())
     if not isinstance(data, Mapping):
@@ -749,9 +796,12 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
                 raise kind_error(_display(f), found, wanted) from None
         from lsd_ocp.models.tir import TirError
 
-        lines = []
+        wrong = _embedded_kind_errors(data, schema, src)
+        lines = list(wrong.values())
         for err in errors:
             loc = _data_loc(data, tuple(err.get("loc", ())))
+            if any(loc[: len(p)] == p for p in wrong):
+                continue  # reported as a file of the wrong kind
             cause = (err.get("ctx") or {}).get("error")
             if isinstance(cause, TirError) and cause.located:
                 lines.append(str(cause))  # names the .tir file, its section and key
