@@ -210,9 +210,10 @@ def _report_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         from lsd_ocp import interrupt, results
+        from lsd_ocp.errors import echo_warnings  # each distinct warning: one stderr line
 
         try:
-            with interrupt.install():
+            with interrupt.install(), echo_warnings(lambda m: click.echo(m, err=True)):
                 if func.__name__ in _UNSTAGED:
                     return func(*args, **kwargs)
                 return _staged(func, args, kwargs)

@@ -57,6 +57,9 @@ def load_lap_config(
     if isinstance(data, dict):
         if diff is not None:
             ddata = {"type": str(diff)} if str(diff) in ("open", "locked") else load_data(diff)[0]
+            from lsd_ocp.config.loader import expect_kind
+
+            expect_kind(ddata, diff, "differential", "--diff")
             vehicle = data.get("vehicle")
             if isinstance(vehicle, dict):
                 data["vehicle"] = {**vehicle, "differential": ddata}
