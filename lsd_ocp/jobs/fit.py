@@ -237,7 +237,8 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
         then a dict with ``metric`` (``gg_area`` [m^2/s^4] or ``lap_time`` [s]), ``optimal``,
         ``passive``, ``open``, ``locked`` (per speed for GG), ``lost_vs_optimal`` and
         ``vs_best_open_locked`` (passive minus the reference, in % of area for GG -- negative
-        is a loss -- and in s for laps -- positive is a loss).
+        is a loss -- and in s for laps -- positive is a loss), and ``runs`` (name ->
+        ``converged``, ``status``, ``wall_time``, ... of each re-run, for both sources).
 
     Raises
     ------
