@@ -429,7 +429,8 @@ class Track:
 
 
 def _check_step(length: float, step: float, where: str) -> None:
-    """The output grid ``length / step`` must hold 2 .. MAX_SAMPLES cells."""
+    """The output grid ``length / step`` must hold 3 .. MAX_SAMPLES cells (a closed line
+    keeps 3 distinct samples, the fewest a speed profile takes)."""
     if not (math.isfinite(step) and step > 0):
         raise TrackError(f"{where}: step must be a finite number > 0 m, got {step}", key="step")
     cells = length / step
@@ -439,10 +440,10 @@ def _check_step(length: float, step: float, where: str) -> None:
             f"at most {MAX_SAMPLES:,} (use a step of at least {length / MAX_SAMPLES:.3g} m)",
             key="step",
         )
-    if cells < 2:
+    if cells < 3:
         raise TrackError(
-            f"{where}: step {step:g} m is longer than half the line ({length:.6g} m); use a "
-            "step of a few metres",
+            f"{where}: step {step:g} m is longer than a third of the line ({length:.6g} m); use "
+            "a step of a few metres",
             key="step",
         )
 

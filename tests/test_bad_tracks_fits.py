@@ -202,6 +202,7 @@ def _segment_case(tmp_path, name, key, value):
     ("bend_90", "closed", True, "source.segments", "do not close the loop"),
     ("lane_change", "closed", True, "source.segments", "do not close the loop"),
     ("logged_example", "closed", True, "source.closed", "does not close"),
+    ("bend_90", "step", 99.0, "source.step", "longer than a third of the line"),
 ])
 def test_yaml_source_geometry_errors_name_the_source_file_and_key(tmp_path, name, key, value,
                                                                   named, expected):
