@@ -88,7 +88,9 @@ class FitJob:
 
 
 def _source_car(cloud: Cloud) -> dict[str, Any]:
-    data = yaml.safe_load(cloud.attrs.get("config_yaml") or "") or {}
+    from lsd_ocp.config.loader import parse_yaml  # the loader's limits; checked by extract too
+
+    data = parse_yaml(cloud.attrs.get("config_yaml") or "", "config_yaml")[0] or {}
     if cloud.kind == "lap" and isinstance(data, dict):
         data = data.get("vehicle", {})
     return data if isinstance(data, dict) else {}
