@@ -10,9 +10,9 @@ homotopy settings and the IPOPT options.  Every value is SI.
 from __future__ import annotations
 
 import itertools
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Discriminator, Field, Tag, field_validator
 
 from lsd_ocp.config._base import Bounded, BoundedInt, StrictModel
 
@@ -23,6 +23,16 @@ AUTO_MESH_LEVELS = {False: (8.0, 4.0, 2.0), True: (24.0, 12.0, 6.0)}
 
 #: Differential modes of the transient problem.
 DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
+
+
+#: ``mesh_sequence``: a list of mesh steps [m] or ``"auto"``, chosen by the value's type so that
+#: a bad list element gives one error (not one per union member).  The tags contain "[", which
+#: the loader drops from error locations (a union member's name).
+MeshSequence = Annotated[
+    Annotated[list[Bounded(0.01, 1000.0, "m")], Tag("list[float]")]
+    | Annotated[Literal["auto"], Tag("literal['auto']")],
+    Discriminator(lambda v: "literal['auto']" if isinstance(v, str) else "list[float]"),
+]
 
 
 class IpoptSettings(StrictModel):
@@ -152,7 +162,7 @@ class TransientSettings(StrictModel):
     nominal_time: Bounded(1e-3, 1.0e5, "s") | None = Field(
         None, description="time that normalises the objective [s]; default: the guess's time"
     )
-    mesh_sequence: list[Bounded(0.01, 1000.0, "m")] | Literal["auto"] = Field(
+    mesh_sequence: MeshSequence = Field(
         "auto",
         description="coarser mesh steps [m] solved first, each solution and its multipliers "
         "interpolated onto the next mesh as a primal-dual warm start (ocp/warm.py); 'auto': "
