@@ -147,6 +147,9 @@ class _OneLineGroup(click.Group):
             click.echo("interrupted", err=True)
             sys.exit(130)
         except click.ClickException as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # bare ``lsd-ocp``: the help page
+                exc.show()
+                sys.exit(exc.exit_code)
             msg = exc.format_message()
             if isinstance(exc, click.BadParameter) and exc.message.startswith("-"):
                 msg = exc.message  # the option types' messages start with the option

@@ -436,3 +436,10 @@ def test_one_sigint_stops_gg_during_ipopt(tmp_path):
     assert "Traceback" not in res.stdout + res.stderr
     assert (tmp_path / "OUT.h5").read_bytes() == old
     assert sorted(p.name for p in tmp_path.iterdir()) == ["OUT.h5"]
+
+
+def test_bare_command_still_shows_the_help_page(tmp_path):
+    """One-line usage errors do not swallow the help page of a bare ``lsd-ocp``."""
+    result = _run([], tmp_path)
+    assert "Usage:" in result.output and "sweep" in result.output
+    assert not result.output.startswith("error:")
