@@ -72,6 +72,20 @@ class Bounds:
         right = ")" if self.hi_open else "]"
         return f"{left}{self.lo:g}, {self.hi:g}{right}"
 
+    def finite(self, v: Any) -> Any:
+        """Before-validator: a NaN or infinite float is an error that states the range (the
+        float type alone would only say 'expected a number'); ``"1.0e5"`` becomes a number
+        (see :data:`_YAML12_EXP_FLOAT`)."""
+        v = _yaml12_float(v)
+        if isinstance(v, float) and not math.isfinite(v):
+            unit = f" {self.unit}" if self.unit not in ("", "1", "-") else ""
+            raise PydanticCustomError(
+                "not_finite",
+                "must be a finite number, got {value} (plausible range {range}{unit})",
+                {"value": repr(v), "range": self.text(), "unit": unit},
+            )
+        return v
+
     def check(self, v: Any) -> Any:
         """Validator: ``v`` unchanged if it is inside the range, else an error naming the limit
         that is violated and the whole range, e.g. ``must be <= 50000.0, got 1e+30 (plausible
@@ -117,7 +131,7 @@ def Bounded(
     ``hi_open`` make a limit exclusive (``Bounded(0, 1, "1", lo_open=True)`` is (0, 1]).
     """
     b = Bounds(float(lo), float(hi), unit, lo_open, hi_open)
-    return Annotated[float, BeforeValidator(_yaml12_float), b, AfterValidator(b.check)]
+    return Annotated[float, BeforeValidator(b.finite), b, AfterValidator(b.check)]
 
 
 def BoundedInt(lo: int, hi: int, unit: str = "1") -> Any:
