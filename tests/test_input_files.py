@@ -636,6 +636,30 @@ EMBEDDED_WRONG_KIND = [
         "track source",
     ),
     (
+        "configs/sweeps/small_example.yaml",
+        "base:",
+        "../../tracks/bend_90.yaml",
+        "base",
+        "track",
+        "car",
+    ),
+    (
+        "configs/sweeps/small_example.yaml",
+        "base:",
+        "../diffs/plate.yaml",
+        "base",
+        "differential",
+        "car",
+    ),
+    (
+        "configs/sweeps/transient_example.yaml",
+        "  track:",
+        "../rwd_touring_car.yaml",
+        "metric.track",
+        "car",
+        "track",
+    ),
+    (
         "tracks/manoeuvres/skid_pan.yaml",
         "path:",
         "../bend_90.yaml",
@@ -661,11 +685,12 @@ def test_a_section_given_as_a_file_of_the_wrong_kind(rel, key, value, name, foun
         )
     )
     a = "an" if found[0] in "aeiou" else "a"
-    msg = assert_one_line_error(
-        ["check", f],
-        tmp_path / "cwd",
-        f"{name}: ",
-        Path(value).name,
-        f"is {a} {found} file; expected",
-    )
-    assert msg.endswith(f"{want} file here")
+    for command in ("check", "sweep") if "sweeps" in rel else ("check",):
+        msg = assert_one_line_error(
+            [command, f],
+            tmp_path / "cwd",
+            f"{name}: ",
+            Path(value).name,
+            f"is {a} {found} file; expected",
+        )
+        assert msg.endswith(f"{want} file here")

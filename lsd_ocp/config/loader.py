@@ -748,14 +748,23 @@ def _field_type(schema: Any, path: KeyPath) -> Any:
     return current
 
 
+#: Sections typed as plain mappings that hold a whole file of a known kind, per file kind.
+_FILE_SECTIONS: dict[str, dict[KeyPath, str]] = {
+    "sweep": {("base",): "car", ("metric", "track"): "track"},
+}
+
+
 def _embedded_kind_errors(data: Any, schema: Any, src: Source) -> dict[KeyPath, str]:
     """One line per section given as a file of the wrong kind (a track file as a car's
     ``differential``), keyed by the section's key path."""
     out: dict[KeyPath, str] = {}
+    root = next((k for k, v in _kind_schemas().items() if v is schema), None)
     for prefix, file in src.files.items():
         if not prefix:
             continue
-        want = _kind_of_type(_field_type(schema, prefix))
+        want = _kind_of_type(_field_type(schema, prefix)) or _FILE_SECTIONS.get(root or "", {}).get(
+            prefix
+        )
         sub = data
         for part in prefix:
             sub = sub.get(part) if isinstance(sub, Mapping) else None
@@ -784,6 +793,10 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
         raise ConfigError(
             f"{_display(f)}: expected a mapping of keys at the top level, got {type(data).__name__}"
         )
+    if any(v is schema for k, v in _kind_schemas().items() if k in _FILE_SECTIONS):
+        wrong = _embedded_kind_errors(data, schema, src)  # checked later, per point, otherwise
+        if wrong:
+            raise ConfigError(list(wrong.values()))
     try:
         return TypeAdapter(schema).validate_python(data)
     except ValidationError as exc:
