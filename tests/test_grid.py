@@ -208,8 +208,16 @@ def test_phase_table_braking_setups_a_b(tmp_path):
     # tighter, B at least A's understeer moment); (2) the thesis' mechanism: with A's coast
     # capacity cut below the need (a what-if, not a thesis reading: 4 friction faces instead of
     # 16, i.e. nabla_r / 4), A slips and B is the more stable setup, as in Table 6.6.
-    _, _, fa, gga = _setup("plate_setup_a.yaml")
-    fb = _solver(CONFIGS / "diffs" / "plate_setup_b.yaml")
+    # The shipped setups carry the vehicle clutch (issue 20, tests/test_vehicle_clutch.py);
+    # this test is about the rig clutch of Tables 3.5/3.7, so it puts that back.
+    rig = {}
+    for k in "ab":
+        rig[k] = tmp_path / f"rig_{k}.yaml"
+        rig[k].write_text((CONFIGS / "diffs" / f"plate_setup_{k}.yaml").read_text().replace(
+            "clutch_inner_radius_mm: 10.89", "clutch_inner_radius_mm: 70.0").replace(
+            "clutch_outer_radius_mm: 13.91", "clutch_outer_radius_mm: 89.4"))
+    _, _, fa, gga = _setup(rig["a"])
+    fb = _solver(rig["b"])
     pts = [("braking", -11.0, 5.2)]  # Table 6.6 braking point
     assert gga.contains(U, -11.0, 5.2)
     ra = phase_table(fa, "A", U, pts, HS)
@@ -221,8 +229,8 @@ def test_phase_table_braking_setups_a_b(tmp_path):
     assert rb.eig_max[0] == pytest.approx(ra.eig_max[0], rel=0.01)
     assert rb.N_diff[0] <= ra.N_diff[0] < 0  # understeer moment under braking, B >= A
 
-    text = (CONFIGS / "diffs" / "plate_setup_a.yaml").read_text()
-    assert "friction_faces: 16" in text
+    text = rig["a"].read_text()
+    assert "friction_faces: 16" in text and "clutch_outer_radius_mm: 89.4" in text
     (tmp_path / "a_quarter.yaml").write_text(text.replace("friction_faces: 16",
                                                           "friction_faces: 4"))
     rq = phase_table(_solver(tmp_path / "a_quarter.yaml"), "A/4", U, pts, HS)

@@ -390,8 +390,9 @@ def plate_locking_curve(T_d: Any, grad_pp: Any, T_pp: Any, grad_r: Any, T_np: An
     ``T_lock = T_p + s1 ((T_tr - T_p) + s2 (T_r - T_tr))`` (Eq 3.13) with the thesis steps
     ``s_i = 0.5 (1 + sin(atan((T_d - t_pi) / eps)))``.  The square root of Eq 3.6 is only
     defined inside the circle, so it is evaluated at the input torque smoothly clamped into
-    ``[t_p1, t_p2]`` (outside, the weights select T_p or T_r and the clamped T_tr is the constant
-    value at the nearer tangent point); the radius is floored at ``2 eps``.  The argument of the
+    ``[t_p1, t_p2]`` and continued outside along the tangent lines (the weights then select T_p
+    or T_r; a constant continuation made the blend dip below the preload slope next to
+    ``t_p1`` when ``t_p1 > 0``); the radius is floored at ``2 eps``.  The argument of the
     root then stays above ``(q_r (1 - g) - eps/2)^2 > 0`` for ``nabla_pp < 1``, so the curve is
     finite and C-infinity for every ``T_d``; it tends to :func:`plate_locking_curve_exact` as
     ``eps -> 0``.
@@ -422,8 +423,12 @@ def plate_locking_curve(T_d: Any, grad_pp: Any, T_pp: Any, grad_r: Any, T_np: An
     t_p1, t_p2 = g["t_p1"], g["t_p2"]
     T_p = grad_pp * T_d + T_pp  # Eq 3.5
     T_r = grad_r * (T_d - T_np)  # Eq 3.12
-    x_c = smooth_min(smooth_max(T_d, t_p1, eps), t_p2, eps)
-    T_tr = g["q_y"] - ca.sqrt(g["q_r"] ** 2 - (x_c - g["q_x"]) ** 2)  # Eq 3.6
+    x_1 = smooth_max(T_d, t_p1, eps)
+    x_c = smooth_min(x_1, t_p2, eps)
+    # Eq 3.6 at the clamped torque, continued outside [t_p1, t_p2] along its tangent lines
+    # (slope nabla_pp below t_p1, nabla_r above t_p2): the blend then never mixes in a flat piece
+    T_tr = (g["q_y"] - ca.sqrt(g["q_r"] ** 2 - (x_c - g["q_x"]) ** 2)  # Eq 3.6
+            + grad_pp * (T_d - x_1) + grad_r * (x_1 - x_c))
     s1 = atan_step(T_d - t_p1, 1.0 / eps)
     s2 = atan_step(T_d - t_p2, 1.0 / eps)
     return T_p + s1 * ((T_tr - T_p) + s2 * (T_r - T_tr))  # Eq 3.13
