@@ -420,10 +420,21 @@ def read_tir(path: str | Path) -> TirData:
         text = read_text(p, what=".tir", latin1=True)
     except ConfigError as exc:
         raise TirError(str(exc)) from None
-    data = parse_tir(text, p)
-    for message in tir_warnings(data):
+    key = (str(p.resolve()), text)
+    if key not in _CACHE:  # the same file, unchanged, is parsed once
+        data = parse_tir(text, p)
+        if len(_CACHE) >= 32:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = (data, tuple(tir_warnings(data)))
+    data, messages = _CACHE[key]
+    for message in messages:
         warnings.warn(message, TirWarning, stacklevel=2)
     return data
+
+
+#: Parsed files and their warnings by (absolute path, text): a config validates its tyre twice,
+#: a sweep once more for every point.
+_CACHE: dict[tuple[str, str], tuple[TirData, tuple[str, ...]]] = {}
 
 
 def _family(fmt: str | None, fittyp: int | None, where: str) -> str:
