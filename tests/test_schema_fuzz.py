@@ -438,8 +438,11 @@ def test_bad_numbers_name_file_and_key(tmp, target):
     base = roots(tmp)[label]
     key = key_str(path)
     problems = []
-    for v in FUZZ:
-        value = int(v) if typ is int and isinstance(v, int) else float(v)
+    values: tuple[float, ...] = FUZZ
+    if bounds.contains(-1):  # also just below the lower limit, which -1 does not reach
+        values += (bounds.lo if bounds.lo_open else bounds.lo - max(1.0, abs(bounds.lo)),)
+    for v in values:
+        value = int(v) if typ is int and float(v).is_integer() else float(v)
         file = _write(tmp, label, _set(base, path, value))
         try:
             check_file(file)
