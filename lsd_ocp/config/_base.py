@@ -167,9 +167,6 @@ def field_error(
 
 
 # Common constrained number types (SI units are stated where the field is declared).
-#: Unbounded above: kept for old imports only; schema fields use :func:`Bounded`.
-PositiveFloat = Annotated[float, Field(gt=0.0)]
-NonNegativeFloat = Annotated[float, Field(ge=0.0)]
 #: A fraction of a whole [1].
 Fraction = Bounded(0.0, 1.0, "1")
 #: An existing file, already resolved to an absolute path by the loader (strings accepted).
