@@ -115,6 +115,20 @@ class SpeedList(click.ParamType):
         return speeds
 
 
+class SchedulerAddress(click.ParamType):
+    """A Dask scheduler address ``tcp://HOST:PORT`` (port 1-65535)."""
+
+    name = "address"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> str:
+        from lsd_ocp.sweep.run import check_scheduler_address
+
+        try:
+            return check_scheduler_address(value, what=_opt(param))
+        except InputError as exc:
+            self.fail(str(exc), param, ctx)
+
+
 class OutputPath(click.ParamType):
     """An output file: not empty, and writable as far as can be told before the run
     (:func:`lsd_ocp.results.check_output`; the job checks it again against its inputs)."""
@@ -616,6 +630,7 @@ class _SweepCommand(click.Command):
 )
 @click.option(
     "--scheduler",
+    type=SchedulerAddress(),
     default=None,
     metavar="tcp://HOST:PORT",
     help="Run on a Dask distributed cluster (needs the lsd-ocp[dask] extra).",

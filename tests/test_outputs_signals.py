@@ -231,6 +231,7 @@ INPUT_CASES = [
     (["lap", "tracks/bend_90.yaml"], "configs/rwd_touring_car.yaml", "o.h5"),
     (["lap", "tracks/bend_90.yaml"], "tracks/sources/bend_90.yaml", "o.h5"),
     (["lap", "tracks/bend_90.yaml", "--method", "transient"], "tracks/bend_90.yaml", "o.h5"),
+    (["lap", "tracks/brands_hatch.yaml"], "tracks/data/BrandsHatch.csv", "o.h5"),
     (["sim", "tracks/manoeuvres/skid_pan.yaml"], "tracks/manoeuvres/skid_pan.yaml", "o.h5"),
     (["sweep", "configs/sweeps/small_example.yaml"], "configs/sweeps/small_example.yaml",
      "o.h5"),
@@ -387,6 +388,34 @@ def test_unreachable_scheduler_writes_no_file(tmp_path, monkeypatch):
     line = _one_error_line(result)
     assert "cannot reach the Dask scheduler" in line and address in line, line
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("value", ["nonsense", "", " ", "tcp://127.0.0.1", "tcp://h:0",
+                                   "tcp://h:65536", "tcp://h:99999", "tcp://h:-1", "tcp://h:1e3",
+                                   "tcp://h:nan", "127.0.0.1:8786", "tcp://[::1]:8786x",
+                                   "tcp://h:8786/extra"])
+def test_bad_scheduler_address_exits_2_at_once(value, tmp_path):
+    """Dask itself would wait for its timeout, or end in a traceback after 60 s."""
+    t0 = time.perf_counter()
+    result = _run(["sweep", CONFIGS / "sweeps" / "small_example.yaml", "--scheduler", value,
+                   "-o", "s.h5"], tmp_path)
+    assert result.exit_code == 2, result.output
+    assert "--scheduler" in _one_error_line(result)
+    assert time.perf_counter() - t0 < 5.0
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_scheduler_address_of_the_sweep_file_is_checked_too(tmp_path):
+    text = (CONFIGS / "sweeps" / "small_example.yaml").read_text()
+    sweep = tmp_path / "sw.yaml"
+    sweep.write_text(text.replace("base: ../rwd_touring_car.yaml", f"base: {CAR}")
+                     + "scheduler: tcp://nowhere\n")
+    before = _snapshot(tmp_path)
+    result = _run(["sweep", sweep, "-o", "s.h5"], tmp_path)
+    assert result.exit_code == 2, result.output
+    line = _one_error_line(result)
+    assert "sw.yaml" in line and "scheduler" in line, line
+    assert _snapshot(tmp_path) == before
 
 
 # --------------------------------------------------------------------------------------------

@@ -20,7 +20,7 @@ from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import check_outputs
 from lsd_ocp.results import WriteError
 from lsd_ocp.sweep import plots as sweep_plots
-from lsd_ocp.sweep.run import execute
+from lsd_ocp.sweep.run import check_scheduler_address, execute
 from lsd_ocp.sweep.spec import Sweep, load_sweep
 from lsd_ocp.sweep.store import PointRecord, SweepStore
 
@@ -100,6 +100,8 @@ def run_sweep(
     out = Path(output or spec.output or Path("results") / f"{spec.name}_sweep.h5")
     check_outputs(out, inputs=[path], option="-o/--output" if output else
                   f"{path}: output" if spec.output else "-o/--output (default)")
+    if scheduler is None and spec.scheduler is not None:
+        check_scheduler_address(spec.scheduler, what=f"{path}: scheduler")
     obj_name, obj_units, sense = spec.objective
     store = SweepStore(
         out, base_hash=sweep.base_hash(), parameters=sweep.parameters,

@@ -27,6 +27,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import socket
 import time
 import traceback
@@ -56,6 +57,20 @@ Task = tuple[str, dict[str, Any], dict[str, Any], dict[str, Any] | None]
 
 #: How long to try to reach a Dask scheduler before giving up (a Dask duration).
 SCHEDULER_TIMEOUT = "20s"
+
+_ADDRESS = re.compile(r"(tcp|tls|ws|wss|ucx)://(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})")
+
+
+def check_scheduler_address(address: Any, *, what: str = "--scheduler") -> str:
+    """``address`` if it is a Dask scheduler address ``PROTOCOL://HOST:PORT`` (port 1-65535),
+    else :class:`InputError` naming ``what`` (Dask would otherwise fail after its timeout,
+    or with a traceback)."""
+    text = str(address).strip()
+    m = _ADDRESS.fullmatch(text)
+    if m is None or not 1 <= int(m.group(3)) <= 65535:
+        raise InputError(f"{what}: expected a Dask scheduler address tcp://HOST:PORT "
+                         f"(port 1-65535), got {address!r}")
+    return text
 
 #: Solvers and tracks kept per worker process (least recently used dropped first).
 CACHE_SIZE = 4
@@ -304,6 +319,7 @@ def make_executor(workers: int | None = None,
     ``workers`` local processes (default: all cores), in-process for ``workers=1``.
     """
     if scheduler is not None:
+        scheduler = check_scheduler_address(scheduler, what="scheduler")
         try:
             from distributed import Client
         except ImportError:
@@ -311,7 +327,7 @@ def make_executor(workers: int | None = None,
                              "pip install 'lsd-ocp[dask]'") from None
         try:
             client = Client(scheduler, timeout=SCHEDULER_TIMEOUT, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise InputError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
         slots = max(1, sum(client.nthreads().values()))
         ex = client.get_executor(pure=False)
