@@ -694,3 +694,20 @@ def test_a_section_given_as_a_file_of_the_wrong_kind(rel, key, value, name, foun
             f"is {a} {found} file; expected",
         )
         assert msg.endswith(f"{want} file here")
+
+
+def test_sweep_values_given_as_files_of_the_wrong_kind(tmp_path):
+    shutil.copytree(CONFIGS, tmp_path / "configs")
+    shutil.copytree(ROOT / "tracks", tmp_path / "tracks")
+    (tmp_path / "cwd").mkdir()
+    sweep = tmp_path / "configs" / "sweeps" / "kinds.yaml"
+    sweep.write_text(
+        "name: kinds\nbase: ../rwd_touring_car.yaml\nset:\n  tyre: ../diffs/vc.yaml\n"
+        "parameters:\n  differential: [../diffs/open.yaml, ../../tracks/bend_90.yaml]\n"
+        "metric: {type: gg_area, speeds: [20.0], points: 17}\n"
+    )
+    code, errors, _, out = run(["sweep", sweep], tmp_path / "cwd")
+    assert code == 2 and len(errors) == 2, out  # one per value, nothing from inside them
+    assert "set.tyre: " in errors[0] and "vc.yaml is a differential file" in errors[0]
+    assert "parameters.differential[1]: " in errors[1] and "bend_90.yaml is a track file" in out
+    assert os.listdir(tmp_path / "cwd") == []

@@ -754,20 +754,37 @@ _FILE_SECTIONS: dict[str, dict[KeyPath, str]] = {
 }
 
 
+def _swept_kind(prefix: KeyPath) -> str | None:
+    """The kind of file a sweep's ``set``/``parameters`` value at ``prefix`` must be."""
+    shape = {"set": 2, "parameters": 3}.get(str(prefix[0])) if prefix else None
+    if shape is None or len(prefix) != shape or not isinstance(prefix[1], str):
+        return None
+    schemas = _kind_schemas()
+    keys = prefix[1].split(".")
+    if keys[0] == "track":
+        return _kind_of_type(_field_type(schemas["track"], tuple(keys[1:])))
+    return _kind_of_type(_field_type(schemas["car"], tuple(keys)))
+
+
 def _embedded_kind_errors(data: Any, schema: Any, src: Source) -> dict[KeyPath, str]:
     """One line per section given as a file of the wrong kind (a track file as a car's
     ``differential``), keyed by the section's key path."""
     out: dict[KeyPath, str] = {}
     root = next((k for k, v in _kind_schemas().items() if v is schema), None)
-    for prefix, file in src.files.items():
-        if not prefix:
-            continue
-        want = _kind_of_type(_field_type(schema, prefix)) or _FILE_SECTIONS.get(root or "", {}).get(
-            prefix
+    for prefix, file in sorted(src.files.items(), key=lambda kv: len(kv[0])):
+        if not prefix or any(prefix[: len(p)] == p for p in out):
+            continue  # the top level, or inside a file already reported
+        want = (
+            _kind_of_type(_field_type(schema, prefix))
+            or _FILE_SECTIONS.get(root or "", {}).get(prefix)
+            or (_swept_kind(prefix) if root == "sweep" else None)
         )
         sub = data
         for part in prefix:
-            sub = sub.get(part) if isinstance(sub, Mapping) else None
+            if isinstance(sub, list) and isinstance(part, int) and 0 <= part < len(sub):
+                sub = sub[part]
+            else:
+                sub = sub.get(part) if isinstance(sub, Mapping) else None
         found = detect_kind(sub)
         if want is None or found is None or found == want:
             continue
