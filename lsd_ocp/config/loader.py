@@ -8,6 +8,15 @@ Rules applied before validation:
 * a string value ending in ``.tir``/``.csv`` becomes an absolute path, relative to the file that
   names it; a missing file is an error.
 
+Every file read must be sane (:func:`read_text`, :func:`read_yaml`): UTF-8 text of at most
+:data:`MAX_BYTES`, nesting at most :data:`MAX_DEPTH` levels, at most :data:`MAX_NODES` values in
+one load with every alias expanded (an alias bomb is refused from the event stream, before
+anything is built), scalar keys each given once per mapping, and a mapping at the top.
+
+The kind of a file (car, track, differential, ...) is told from its top-level keys
+(:func:`detect_kind`); a file of the wrong kind for a command, or a section given as the path of
+a file of the wrong kind, is one line saying so instead of one line per unknown key.
+
 Every problem is reported as one line ``file:line: key.path: message`` (the file being the one
 that holds the key), all problems of a file at once, as a :class:`~lsd_ocp.errors.ConfigError`.
 """
