@@ -22,10 +22,10 @@ in process through click's ``CliRunner``, except the ``gg`` -> ``fit-passive --v
 of issue 21 (a traceback after the table, exit 1) and the sweeps (their worker processes print
 to the real stderr), which run as real ``lsd-ocp`` processes.
 
-Runtime: 265-280 s wall for this module on the 2-core development machine while others' test
-runs kept its load average near 9; 118 s of CPU (user + sys, pytest and its child processes),
-so about 2 minutes on two idle cores.  A first run, with an empty JIT cache
-(~/.cache/lsd_ocp/jit), adds about 30 s of compiling for the transient lap.
+Runtime on the shared 2-core development machine: 150 s wall at a load average of 3-5 from
+others' test runs, 265-280 s at a load average of 9; 100-120 s of CPU (user + sys, pytest and
+its child processes), so about 2 minutes on two idle cores.  A first run, with an empty JIT
+cache (~/.cache/lsd_ocp/jit), adds about 30 s of compiling for the transient lap.
 """
 
 from __future__ import annotations
