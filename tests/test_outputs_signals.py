@@ -426,25 +426,40 @@ def _cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _interrupt(args: list[str], cwd: Path, cpu_before_signal: float):
-    """Start ``lsd-ocp ARGS``, send one SIGINT once it has used ``cpu_before_signal`` CPU
-    seconds (past imports, loading and the model build, so inside the solves), and wait.
+def _interrupt(args: list[str], cwd: Path, cpu_after: float, after_line: str = ""):
+    """Start ``lsd-ocp ARGS``; once it has printed a stderr line containing ``after_line``
+    (if given) and then used ``cpu_after`` more CPU seconds (past imports, loading and the
+    model build, so inside the solves), send one SIGINT and wait.
 
-    Returns the completed process and the seconds from the signal to its end."""
+    Returns the completed process (stderr without the progress lines seen before the signal)
+    and the seconds from the signal to its end."""
+    import threading
+
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
     p = subprocess.Popen([sys.executable, "-m", "lsd_ocp.cli", *args], cwd=cwd, env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(p.stderr.readline, "")),
+                              daemon=True)
+    reader.start()
     try:
         t0 = time.monotonic()
-        while p.poll() is None and _cpu_seconds(p.pid) < cpu_before_signal:
-            assert time.monotonic() - t0 < 120, "the run never got going"
+        while after_line and p.poll() is None and not any(after_line in ln for ln in lines):
+            assert time.monotonic() - t0 < 180, "the run never got going"
+            time.sleep(0.05)
+        seen = len(lines)
+        cpu0 = _cpu_seconds(p.pid)
+        while p.poll() is None and _cpu_seconds(p.pid) < cpu0 + cpu_after:
+            assert time.monotonic() - t0 < 180, "the run never got going"
             time.sleep(0.05)
         assert p.poll() is None, "the run ended before it could be interrupted"
         p.send_signal(signal.SIGINT)
         t_sig = time.monotonic()
-        out, err = p.communicate(timeout=15)
+        out = p.stdout.read()
+        p.wait(timeout=15)
         dt = time.monotonic() - t_sig
-        return subprocess.CompletedProcess(p.args, p.returncode, out, err), dt
+        reader.join(timeout=5)
+        return subprocess.CompletedProcess(p.args, p.returncode, out, "".join(lines[seen:])), dt
     finally:
         if p.poll() is None:
             p.kill()
@@ -472,3 +487,25 @@ def test_bare_command_still_shows_the_help_page(tmp_path):
     result = _run([], tmp_path)
     assert "Usage:" in result.output and "sweep" in result.output
     assert not result.output.startswith("error:")
+
+
+def test_one_sigint_stops_a_transient_lap_during_ipopt(tmp_path):
+    """The same for the Chapter 7 OCP (:func:`lsd_ocp.ocp.solve.solve`): a 2 m mesh of the
+    90-degree bend, evaluated without a compiler, interrupted inside its IPOPT solve."""
+    track = tmp_path / "bend.yaml"
+    track.write_text(f"name: bend_90\nvehicle: {CAR}\nmethod: transient\n"
+                     f"source: {ROOT / 'tracks' / 'sources' / 'bend_90.yaml'}\n"
+                     "transient: {step: 2.0, mesh_sequence: [], derivatives: virtual}\n")
+    old = b"an earlier lap"
+    (tmp_path / "OUT.h5").write_bytes(old)
+    (tmp_path / "OUT_map.png").write_bytes(old)
+    res, dt = _interrupt(["lap", str(track), "--diff", "open", "-o", "OUT.h5"], tmp_path,
+                         6.0, after_line="NLP of")
+    assert res.returncode == 130, (res.stdout, res.stderr)
+    assert dt < 5.0
+    assert res.stderr.strip().splitlines() == [
+        "interrupted; no partial result file was left behind"], res.stderr
+    assert "Traceback" not in res.stdout + res.stderr
+    assert (tmp_path / "OUT.h5").read_bytes() == old
+    assert (tmp_path / "OUT_map.png").read_bytes() == old
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["OUT.h5", "OUT_map.png", "bend.yaml"]
