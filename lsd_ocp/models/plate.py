@@ -425,12 +425,13 @@ def plate_locking_curve(T_d: Any, grad_pp: Any, T_pp: Any, grad_r: Any, T_np: An
     T_r = grad_r * (T_d - T_np)  # Eq 3.12
     x_1 = smooth_max(T_d, t_p1, eps)
     x_c = smooth_min(x_1, t_p2, eps)
-    # Eq 3.6 at the clamped torque, continued outside [t_p1, t_p2] along its tangent lines
-    # (slope nabla_pp below t_p1, nabla_r above t_p2): the blend then never mixes in a flat piece
-    T_tr = (g["q_y"] - ca.sqrt(g["q_r"] ** 2 - (x_c - g["q_x"]) ** 2)  # Eq 3.6
-            + grad_pp * (T_d - x_1) + grad_r * (x_1 - x_c))
+    # Eq 3.6 at the clamped torque, continued outside [t_p1, t_p2] along its tangent lines (slope
+    # nabla_pp below t_p1; nabla_r above t_p2, faded out by 1 - s2 where T_r takes over), so that
+    # the blend does not mix a flat piece in next to the tangent points
     s1 = atan_step(T_d - t_p1, 1.0 / eps)
     s2 = atan_step(T_d - t_p2, 1.0 / eps)
+    T_tr = (g["q_y"] - ca.sqrt(g["q_r"] ** 2 - (x_c - g["q_x"]) ** 2)  # Eq 3.6
+            + grad_pp * (T_d - x_1) + (1.0 - s2) * grad_r * (x_1 - x_c))
     return T_p + s1 * ((T_tr - T_p) + s2 * (T_r - T_tr))  # Eq 3.13
 
 
