@@ -92,15 +92,21 @@ def test_envelope_is_left_right_symmetric():
 
 
 def _ideal_car(tmp_path):
-    """Load-insensitive tyres (F.4-F.14 with no load terms), no load transfer, no drag."""
+    """Load-insensitive tyres (F.4-F.14 with no load terms), almost no load transfer, no drag.
+
+    The values stay inside the schema's plausible ranges: the CG sits at the 0.01 m floor
+    (lateral transfer 1 % of the wheel load at 1 g, which cannot move the peak of a tyre whose
+    friction does not depend on load), and the slip stiffness pKy1 Fz0 sin(2 atan(Fz / (pKy2
+    Fz0))) is linear in Fz to 0.2 % with pKy2 = 20 (72 Fz, as before).
+    """
     data = yaml.safe_load((CONFIGS / "rwd_touring_car.yaml").read_text())
     data["tyre"] = str(CONFIGS / "tyres" / "racing_slick.yaml")
     data["differential"] = str(CONFIGS / "diffs" / "open.yaml")
     tyre = yaml.safe_load((CONFIGS / "tyres" / "racing_slick.yaml").read_text())
-    tyre.update(pDx2=0.0, pDy2=0.0, pKx3=0.0, pKy2=100.0, pKy1=72.0 * 50.0)
+    tyre.update(pDx2=0.0, pDy2=0.0, pKx3=0.0, pKy2=20.0, pKy1=72.0 * 10.0)
     (tmp_path / "tyre.yaml").write_text(yaml.safe_dump(tyre))
     data["tyre"] = "tyre.yaml"
-    data["vehicle"].update(cg_height=1e-4, roll_centre_height_front=0.0,
+    data["vehicle"].update(cg_height=0.01, roll_centre_height_front=0.0,
                            roll_centre_height_rear=0.0)
     data["aero"]["drag_coefficient"] = 0.0
     (tmp_path / "ideal.yaml").write_text(yaml.safe_dump(data))
