@@ -16,11 +16,26 @@ from lsd_ocp.errors import InputError
 from lsd_ocp.fit.extract import extract_cloud
 from lsd_ocp.fit.plate_fit import fit_plate, metrics, predict
 from lsd_ocp.jobs.fit import run_fit
-from lsd_ocp.models.plate import ClutchFriction, PlateParams, ramp_gradient
+from lsd_ocp.models.plate import (
+    VEHICLE_CLUTCH_RADII_MM,
+    ClutchFriction,
+    PlateParams,
+    ramp_gradient,
+)
 
+#: The rig clutch (Table 3.1 geometry: R_rr from Table 3.7, radii backed out of Table 3.5), in m.
+RIG_CLUTCH = dict(ramp_contact_radius=0.04449, clutch_inner_radius=0.070,
+                  clutch_outer_radius=0.0894)
+#: The synthetic truth: a plate with the rig clutch, stated explicitly (the fit's own default is
+#: the vehicle clutch, docs/fit.md).
 TRUTH = dict(ramp_angle_drive=math.radians(40.0), ramp_angle_coast=math.radians(55.0),
              friction_faces=12.0, preload_torque=80.0, negative_preload_drive=150.0,
-             negative_preload_coast=-60.0)
+             negative_preload_coast=-60.0, **RIG_CLUTCH)
+#: The differential stored with the synthetic gg sources: a plate with the truth's (rig) clutch,
+#: so the fit works in the geometry the data came from (a plate source gives its own geometry;
+#: angles and preloads are left to the fit).
+RIG_PLATE_SOURCE = {"type": "plate", "ramp_contact_radius_mm": 44.49,
+                    "clutch_inner_radius_mm": 70.0, "clutch_outer_radius_mm": 89.4}
 
 
 def _cloud(friction: ClutchFriction, noise: float, seed: int = 1, n: int = 120):
@@ -121,8 +136,9 @@ def test_sensitivities_agree_with_finite_differences():
 # ---------------------------------------------------------------------------------------------
 # Result files: a synthetic 'gg' file with the layout of lsd_ocp/jobs/gg.py
 # ---------------------------------------------------------------------------------------------
-def _gg_file(path, *, converged=True, n=40, truth=None, kind="gg"):
+def _gg_file(path, *, converged=True, n=40, truth=None, kind="gg", source=None):
     truth = truth or PlateParams(**TRUTH)
+    source = RIG_PLATE_SOURCE if source is None else source
     rng = np.random.default_rng(3)
     speeds = np.array([20.0, 60.0])
     T = np.stack([np.r_[np.linspace(-1500, -20, n // 2), np.linspace(20, 2500, n // 2)]] * 2)
@@ -143,7 +159,7 @@ def _gg_file(path, *, converged=True, n=40, truth=None, kind="gg"):
                 "points": {"T_in": V(T, "N m", ("speeds", "point")),
                            "T_bias": V(bias, "N m", ("speeds", "point")),
                            "omega": V(omega, "rad/s", ("speeds", "point", "wheel"))}},
-        attrs={"config_yaml": yaml.safe_dump({**car, "differential": {"type": "active"}}),
+        attrs={"config_yaml": yaml.safe_dump({**car, "differential": source}),
                "name": "synthetic"},
     )
     return results.write(path, rf)
@@ -172,6 +188,63 @@ def test_run_fit_on_gg_file_writes_yaml_that_check_accepts(tmp_path):
     assert back.kind == "fit"
     assert np.allclose(back.groups["cloud"]["T_in"].data, extract_cloud(src).T_in)
     assert "full" in back.attrs["T_lock_convention"]
+
+
+def test_an_active_source_gets_the_vehicle_clutch_and_its_gradients_come_back(tmp_path):
+    # docs/fit.md: an active clutch's radii only set its capacity per bar (they trade with the
+    # piston area, Eq 5.18), so the fitted plate takes the vehicle clutch (issue 20), not the
+    # radii written in the active section.  Data from a vehicle-clutch plate: its ramp gradients
+    # (the identifiable combination, Eq 3.43) and preloads come back.
+    r_c1, r_c2 = (1e-3 * r for r in VEHICLE_CLUTCH_RADII_MM)
+    truth = PlateParams(**{**TRUTH, "clutch_inner_radius": r_c1, "clutch_outer_radius": r_c2})
+    active = {"type": "active", "clutch_inner_radius_mm": 70.0, "clutch_outer_radius_mm": 89.4}
+    src = _gg_file(tmp_path / "gg.h5", truth=truth, source=active)
+    job = run_fit(src, output_yaml=tmp_path / "fit.yaml")
+    cfg = PlateConfig.model_validate(yaml.safe_load(job.files[0].read_text()))
+    assert (cfg.clutch_inner_radius_mm, cfg.clutch_outer_radius_mm) == VEHICLE_CLUTCH_RADII_MM
+    assert cfg.ramp_contact_radius_mm == 44.49
+    for g_fit, g_true in zip(job.fit.params.gradients(), truth.gradients(), strict=True):
+        assert float(g_fit) == pytest.approx(float(g_true), rel=0.05)
+    # the fitted curve is no further from the noise-free truth than the 5 Nm noise (with
+    # nabla_r = 0.34 on drive a 10 Nm shift of T_np moves the curve by only 3.4 Nm, so the
+    # thresholds are looser than with the rig clutch's 2.17)
+    cloud = extract_cloud(src)
+    dev = predict(job.fit.params, cloud.T_in, cloud.dw) - predict(truth, cloud.T_in, cloud.dw)
+    assert float(np.sqrt(np.mean(dev**2))) < 5.0
+
+
+def test_plate_sources_give_their_own_clutch_and_other_sources_the_vehicle_one():
+    # The geometry rule of docs/fit.md on stored configs: a gg map of a plate (or VCP) car and
+    # a passive lap were produced by that plate, so a refit is the same unit; the optimal, open
+    # and locked laps of the same car were not, and get the vehicle clutch.
+    from types import SimpleNamespace
+
+    from lsd_ocp.jobs.fit import _base_config
+
+    def base(kind, diff, mode=None):
+        car = {"differential": diff}
+        cfg = {"vehicle": car} if kind == "lap" else car
+        return _base_config(SimpleNamespace(kind=kind, attrs={"config_yaml": yaml.safe_dump(cfg)},
+                                            group_attrs={} if mode is None else {"mode": mode}))
+
+    def radii(b):
+        c = PlateConfig.model_validate(b)
+        return c.clutch_inner_radius_mm, c.clutch_outer_radius_mm
+
+    rig = (70.0, 89.4)
+    own = {**RIG_PLATE_SOURCE, "clutch_inner_radius_mm": 60.0}
+    assert radii(base("gg", own)) == (60.0, 89.4)
+    assert radii(base("gg", {"type": "vcp", "plate": own, "viscous": {}})) == (60.0, 89.4)
+    assert radii(base("gg", {"type": "plate"})) == rig  # the schema defaults it ran with
+    assert radii(base("lap", own, "passive")) == (60.0, 89.4)
+    for mode in ("optimal", "open", "locked"):
+        assert radii(base("lap", own, mode)) == VEHICLE_CLUTCH_RADII_MM
+    assert radii(base("gg", {"type": "active", "clutch_inner_radius_mm": 70.0})) == \
+        VEHICLE_CLUTCH_RADII_MM
+    assert radii(base("gg", {"type": "open"})) == VEHICLE_CLUTCH_RADII_MM
+    fr = {"model": "constant", "mu_p": 0.1}
+    assert base("gg", {"type": "active", "clutch_friction": fr})["clutch_friction"] == fr
+    assert radii(base("gg", own)) != rig
 
 
 def test_negative_negative_preload_is_a_valid_config():

@@ -55,6 +55,26 @@ def test_shipped_vehicle_files_share_one_clutch_and_the_rig_keeps_table_3_1():
     assert rig.ramp_contact_radius_mm == 44.49
 
 
+def test_package_constant_is_the_shipped_vehicle_clutch_and_the_scripts_scale():
+    """The fit's default clutch (lsd_ocp.models.plate, docs/fit.md) is vehicle_plate.yaml's,
+    both radii are the rig's (the schema defaults, Table 3.5) times the identified s to 0.01 mm,
+    and the identification script starts from the same rig clutch."""
+    from lsd_ocp.models.plate import VEHICLE_CLUTCH_RADII_MM, VEHICLE_CLUTCH_SCALE
+
+    veh = load(CONFIGS / "diffs" / "vehicle_plate.yaml", PlateConfig)
+    assert (veh.clutch_inner_radius_mm, veh.clutch_outer_radius_mm) == VEHICLE_CLUTCH_RADII_MM
+    schema = PlateConfig.model_validate({"type": "plate", "ramp_angle_drive_deg": 45,
+                                         "ramp_angle_coast_deg": 45, "friction_faces": 12})
+    assert veh.ramp_contact_radius_mm == schema.ramp_contact_radius_mm
+    rig = (schema.clutch_inner_radius_mm, schema.clutch_outer_radius_mm)
+    for r, r_rig in zip(VEHICLE_CLUTCH_RADII_MM, rig, strict=True):
+        assert r == pytest.approx(VEHICLE_CLUTCH_SCALE * r_rig, abs=0.005)
+    m = _script()
+    assert (m.R_C1_RIG, m.R_C2_RIG, m.R_RR) == (*rig, schema.ramp_contact_radius_mm)
+    assert _scale(CONFIGS / "diffs" / "vehicle_plate.yaml") == pytest.approx(
+        VEHICLE_CLUTCH_SCALE, rel=1e-3)
+
+
 def test_identification_target_fig_5_9_brackets_the_shipped_clutch():
     """Fig 5.9 (Sec 5.4.1): the 20 m/s braking region grows as the coast ramp falls.
 

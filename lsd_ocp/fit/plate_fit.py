@@ -46,6 +46,7 @@ from scipy.optimize import least_squares
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.models.plate import (
     PLATE_PARAM_NAMES,
+    VEHICLE_CLUTCH_RADII_MM,
     PlateParams,
     plate_capacity_function,
     ramp_force_ratio,
@@ -546,7 +547,7 @@ def fit_plate(
         Weight w of an excess capacity at a locked point [1], 0 <= w <= 1.
     base : PlateParams, optional
         Geometry, clutch friction and the values of the parameters that are not fitted
-        (default: Table 3.1 with the lsd-ocp geometry).
+        (default: Table 3.1 with the vehicle clutch radii ``VEHICLE_CLUTCH_RADII_MM``).
     friction_faces : tuple of int
         Allowed even face counts, searched exhaustively.
     fit_preload_gradient, fit_transition_gain : bool
@@ -561,7 +562,10 @@ def fit_plate(
     t0 = time.perf_counter()
     T_in = np.asarray(T_in, float).ravel()
     y = np.asarray(T_lock, float).ravel()
-    base = base if base is not None else PlateParams(math.radians(45.0), math.radians(45.0), 12)
+    if base is None:
+        r_c1, r_c2 = (1e-3 * r for r in VEHICLE_CLUTCH_RADII_MM)
+        base = PlateParams(math.radians(45.0), math.radians(45.0), 12,
+                           clutch_inner_radius=r_c1, clutch_outer_radius=r_c2)
     if locked is None:
         lk = (np.abs(np.asarray(dw, float)).ravel() < LOCK_THRESHOLD if dw is not None
               else np.zeros(T_in.shape, bool))

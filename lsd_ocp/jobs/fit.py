@@ -42,6 +42,7 @@ from lsd_ocp.fit.plate_fit import (
 )
 from lsd_ocp.fit.plots import plot_fit
 from lsd_ocp.jobs.common import check_outputs
+from lsd_ocp.models.plate import VEHICLE_CLUTCH_RADII_MM
 
 __all__ = ["FitJob", "run_fit"]
 
@@ -96,21 +97,36 @@ def _source_car(cloud: Cloud) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
+def _generic_base() -> dict[str, Any]:
+    """Start of every base: 45 deg ramps, 12 faces and the vehicle clutch's radii."""
+    r_c1, r_c2 = VEHICLE_CLUTCH_RADII_MM
+    return {"type": "plate", "ramp_angle_drive_deg": 45.0, "ramp_angle_coast_deg": 45.0,
+            "friction_faces": 12, "clutch_inner_radius_mm": r_c1, "clutch_outer_radius_mm": r_c2}
+
+
 def _base_config(cloud: Cloud) -> dict[str, Any]:
-    """Plate section supplying geometry and friction: the source's plate or active clutch."""
-    base: dict[str, Any] = {"type": "plate", "ramp_angle_drive_deg": 45.0,
-                            "ramp_angle_coast_deg": 45.0, "friction_faces": 12}
+    """Plate section supplying geometry and friction (docs/fit.md, "Geometry").
+
+    A source whose bias came from a plate LSD (a ``gg`` map of a plate or VCP car, a passive
+    lap) gives its own plate's geometry and friction: the fitted plate is the same unit.  Any
+    other source (an active clutch, the optimal, open or locked lap of a car whatever its
+    differential file) gets the vehicle differential's clutch radii
+    (:data:`~lsd_ocp.models.plate.VEHICLE_CLUTCH_RADII_MM`, issue 20) and the lsd-ocp defaults
+    for the rest; an active clutch still gives its friction law.
+    """
+    base = _generic_base()
     diff = _source_car(cloud).get("differential")
+    if cloud.kind == "lap" and cloud.group_attrs.get("mode", "passive") != "passive":
+        diff = None  # the car file's differential was not what produced the bias
     if isinstance(diff, dict):
         if diff.get("type") == "vcp" and isinstance(diff.get("plate"), dict):
             diff = diff["plate"]
         if diff.get("type") == "plate":
+            base = {k: v for k, v in base.items() if not k.startswith("clutch_")}
             base.update({k: v for k, v in diff.items() if k not in (
                 "negative_preload_drive", "negative_preload_coast", "positive_preload")})
-        elif diff.get("type") == "active":
-            for k in ("clutch_inner_radius_mm", "clutch_outer_radius_mm", "clutch_friction"):
-                if k in diff:
-                    base[k] = diff[k]
+        elif diff.get("type") == "active" and "clutch_friction" in diff:
+            base["clutch_friction"] = diff["clutch_friction"]
     return base
 
 
@@ -263,8 +279,7 @@ def run_fit(results_path: str | Path, *, output_yaml: str | Path | None = None,
     try:
         base_cfg = PlateConfig.model_validate(base)
     except Exception:
-        base = {"type": "plate", "ramp_angle_drive_deg": 45.0, "ramp_angle_coast_deg": 45.0,
-                "friction_faces": 12}
+        base = _generic_base()
         base_cfg = PlateConfig.model_validate(base)
     fit = _fit(cloud, base_cfg)
     bin_fits: list[PlateFit] = []

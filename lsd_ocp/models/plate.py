@@ -42,6 +42,8 @@ __all__ = [
     "RPM",
     "SLIP_SPEED_FLOOR_RPM",
     "TABLE_3_2",
+    "VEHICLE_CLUTCH_RADII_MM",
+    "VEHICLE_CLUTCH_SCALE",
     "ClutchFriction",
     "PlateParams",
     "clutch_friction",
@@ -78,6 +80,17 @@ EPS_CLAMP_FORCE = 100.0
 
 #: Molybdenum disc in SAE 75W90 at 80 degC, thesis Table 3.2: (c1, ..., c7).
 TABLE_3_2 = (0.075, 1.232, -0.042, 0.095, 3.200, -0.695, 0.105)
+
+#: Clutch of the thesis' Chapter 5-7 vehicle differential (issue 20), which the thesis does not
+#: give: the rig clutch radii (70.0 / 89.4 mm, backed out of Table 3.5; the schema's defaults)
+#: scaled by one factor s at the rig's ramp contact radius R_rr = 44.49 mm.  s was identified
+#: from Fig 5.9 alone by ``scripts/identify_clutch.py`` (s = 0.1556; docs/differential.md,
+#: "Vehicle differential"); it scales nabla_r (Eq 3.43) and nothing else.
+VEHICLE_CLUTCH_SCALE = 0.1556
+#: (r_c1, r_c2) of the vehicle clutch [mm]: 0.1556 x (70.0, 89.4) to 0.01 mm, as in
+#: ``configs/diffs/vehicle_plate.yaml`` (a test checks that they agree).  The default clutch of a
+#: plate fitted by ``fit-passive`` to an active or optimal source (docs/fit.md).
+VEHICLE_CLUTCH_RADII_MM = (10.89, 13.91)
 
 
 # --------------------------------------------------------------------------------------------
