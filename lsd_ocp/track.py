@@ -119,6 +119,12 @@ MAX_SPACING_RATIO = 50.0
 MAX_LENGTH_TO_PERIMETER = 8.0
 #: Most samples of the output grid (length / step).
 MAX_SAMPLES = 1_000_000
+#: Largest heading change over one output grid step, rad (a step of 20 m in a 20 m radius
+#: bend): a coarser grid steps over the bend.
+MAX_STEP_TURN = 1.0
+#: Largest CSV (centreline or log) read, bytes: 200 000 rows of a racetrack-database file
+#: (about 40 bytes each) at 1 m spacing would be a 200 km circuit.
+MAX_CSV_BYTES = 8_000_000
 
 
 class TrackError(InputError, ValueError):
@@ -444,6 +450,19 @@ def _check_step(length: float, step: float, where: str) -> None:
         raise TrackError(
             f"{where}: step {step:g} m is longer than a third of the line ({length:.6g} m); use "
             "a step of a few metres",
+            key="step",
+        )
+
+
+def _check_step_turn(kappa_max: float, step: float, where: str) -> None:
+    """One grid step may turn the heading by at most :data:`MAX_STEP_TURN` (``kappa_max``:
+    the largest |curvature| of the line, 1/m): a coarser grid steps over its tightest bend."""
+    if kappa_max * step > MAX_STEP_TURN:
+        raise TrackError(
+            f"{where}: step {step:g} m turns the heading by {math.degrees(kappa_max * step):.0f} "
+            f"deg in the tightest bend (radius {1.0 / kappa_max:.3g} m); at most "
+            f"{math.degrees(MAX_STEP_TURN):.0f} deg per step (use a step of at most "
+            f"{MAX_STEP_TURN / kappa_max:.3g} m)",
             key="step",
         )
 
@@ -972,6 +991,29 @@ def _segments_smoothed(
 # ---------------------------------------------------------------------------------------------
 
 
+def _text_lines(path: Path, where: str) -> list[str]:
+    """The lines of a CSV data file: UTF-8 (a leading byte-order mark is dropped), at most
+    :data:`MAX_CSV_BYTES`, no NUL bytes; CRLF and CR line ends are accepted."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_CSV_BYTES:
+            raise TrackError(
+                f"{where}: the file is {size / 1e6:.1f} MB; at most "
+                f"{MAX_CSV_BYTES / 1e6:g} MB of CSV is read"
+            )
+        data = path.read_bytes()
+    except OSError as exc:
+        raise TrackError(f"{where}: cannot read the file: {exc.strerror or exc}") from None
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise TrackError(f"{where}: byte {nul} is a NUL byte: not a CSV text file")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise TrackError(f"{where}: cannot read the file as UTF-8 text: {exc}") from None
+    return text.splitlines()
+
+
 def read_tumftm_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Read a TUMFTM racetrack-database centreline file.
 
@@ -987,10 +1029,7 @@ def read_tumftm_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarra
     where = _where(path)
     if not path.is_file():
         raise TrackError(f"{where}: file not found")
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrackError(f"{where}: cannot read the file as UTF-8 text: {exc}") from None
+    lines = _text_lines(path, where)
     if not lines or lines[0].replace(" ", "").lower() != TUMFTM_HEADER.replace(" ", ""):
         got = lines[0][:80] if lines else "an empty file"
         raise TrackError(
@@ -1200,6 +1239,17 @@ def track_from_centreline(
             bx = interpolate.make_interp_spline(u, x, k=3, bc_type="natural")
             by = interpolate.make_interp_spline(u, y, k=3, bc_type="natural")
     dbx, dby = bx.derivative(1), by.derivative(1)
+    if smoothing > 0:  # the smoothed line must stay on the road the points describe
+        n_pts = x.size
+        dev = np.hypot(bx(u[:n_pts]) - x, by(u[:n_pts]) - y)
+        i = int(np.argmax(dev / (0.5 * (wr + wl))))
+        if dev[i] > 0.5 * (wr[i] + wl[i]):
+            raise TrackError(
+                f"{where}: smoothing {smoothing:g} m moves the centreline {dev[i]:.1f} m off "
+                f"point {i}, more than its mean half-width {0.5 * (wr[i] + wl[i]):.1f} m: the "
+                "smoothed line leaves the road (a smaller smoothing)",
+                key="smoothing",
+            )
 
     # Arclength of the spline s(u): 3-point Gauss-Legendre on 8 sub-intervals per point gap.
     nfine = 8 * (u.size - 1)
@@ -1220,6 +1270,8 @@ def track_from_centreline(
             f"{where}: the smoothed centreline has a cusp; reduce smoothing", key="smoothing"
         )
     _check_step(length, step, where)
+    kf = np.abs(dbx(uf) * by.derivative(2)(uf) - dby(uf) * bx.derivative(2)(uf)) / speed_f**3
+    _check_step_turn(float(np.max(kf)), step, where)
 
     s = _uniform_grid(length, step)
     # invert s(u) by cubic Hermite interpolation with du/ds = 1/|r'|
@@ -1357,10 +1409,7 @@ def read_logged_csv(path: str | Path) -> dict[str, np.ndarray]:
     where = _where(path)
     if not path.is_file():
         raise TrackError(f"{where}: file not found")
-    try:
-        text_lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrackError(f"{where}: cannot read the file as UTF-8 text: {exc}") from None
+    text_lines = _text_lines(path, where)
     lines = [
         (no, ln.strip())
         for no, ln in enumerate(text_lines, start=1)
