@@ -148,7 +148,13 @@ RANGES: Mapping[str, tuple[float, float, bool, bool, str]] = MappingProxyType({
     "LMUY": (0.0, 100.0, True, False, "friction scale"),
     "LKX": (0.0, 100.0, True, False, "slip-stiffness scale"),
     "LKY": (0.0, 100.0, True, True, "cornering-stiffness scale (either sign)"),
+    # metadata (checked when present): pressures in Pa (0.1-100 bar), measurement speed m/s
+    "NOMPRES": (1e4, 1e7, False, False, "nominal inflation pressure, Pa; dpi divides by it"),
+    "INFLPRES": (1e4, 1e7, False, False, "inflation pressure, Pa"),
+    "LONGVL": (0.0, 150.0, True, False, "measurement speed, m/s"),
 })  # fmt: skip
+#: Accepted ``TYRESIDE`` values (upper case).
+TYRESIDES = ("LEFT", "RIGHT", "SYMMETRIC", "SYMMETRICAL")
 COEFFICIENT_LIMIT = 1e4
 
 #: Coefficients that multiply the inclination angle (zero in lsd-ocp's vehicle models) or the
@@ -168,6 +174,14 @@ _LENGTH_TO_M = {"meter": 1.0, "metre": 1.0, "m": 1.0, "millimeter": 1e-3, "milli
 _SI_UNITS = {"FORCE": ("newton", "n"), "ANGLE": ("radian", "radians", "rad")}
 
 Value = float | int | str
+
+#: Names the reader takes a value from: each may be given once in the whole file.  Any other
+#: name may recur in different sections, as MF 6.1/6.2 files do (``MASS`` in ``[UNITS]`` and
+#: ``[INERTIA]``); within one section every name is given once.
+_USED = frozenset(
+    {*COEFFICIENT_DEFAULTS, "FNOMIN", "UNLOADED_RADIUS", "LONGVL", "FITTYP", "TYRESIDE",
+     "PROPERTY_FILE_FORMAT", "NOMPRES", "INFLPRES"}
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -296,7 +310,8 @@ def _strip_comment(text: str) -> str:
 def _number(token: str) -> float | int | None:
     try:
         if re.fullmatch(r"[+-]?\d+", token):
-            return int(token)
+            value = int(token)
+            return value if abs(value) <= 1e300 else None  # 400 digits: not a float (_huge)
         value = float(token)
     except ValueError:
         return None
@@ -339,7 +354,8 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
     where = _where(path)
     sections: list[dict] = []
     current: dict | None = None
-    seen: dict[str, int] = {}
+    seen: dict[str, int] = {}  # name -> line of its first entry outside [UNITS] (else inside)
+    in_section: dict[tuple[str, str], int] = {}
     for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped or stripped[0] in "$!":
@@ -369,7 +385,8 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
             ):
                 sec = f"[{current['name']}] " if current is not None else ""
                 raise TirError(
-                    f"{where}:{lineno}: {sec}{name.upper()}: expected a finite number, got {number}"
+                    f"{where}:{lineno}: {sec}{name.upper()}: expected a finite number, got "
+                    f"{number if len(number) <= 40 else number[:20] + '...'}"
                 )
             if not _NAME_RE.match(name) or value is None:
                 raise TirError(
@@ -379,9 +396,14 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
             if current is None:
                 raise TirError(f"{where}:{lineno}: entry {name} appears before any [SECTION]")
             key = name.upper()
-            if key in seen:
-                raise TirError(f"{where}:{lineno}: {key} given twice (first on line {seen[key]})")
-            seen[key] = lineno
+            sec_name = current["name"]
+            first = in_section.get((sec_name, key))
+            if first is None and sec_name != "UNITS" and key in _USED and key in seen:
+                first = seen[key]  # a name the reader uses may appear in one section only
+            if first is not None:
+                raise TirError(f"{where}:{lineno}: {key} given twice (first on line {first})")
+            in_section[(sec_name, key)] = lineno
+            seen.setdefault(key, lineno)
             current["items"].append((key, value))
             continue
         row = [_number(tok) for tok in body.split()]
@@ -399,9 +421,11 @@ def parse_tir(text: str, path: Path | None = None) -> TirData:
 
 
 def _huge(token: str) -> bool:
-    """A number that overflows a float (1e999)."""
+    """A number that overflows a float (1e999, or an integer of 400 digits)."""
     try:
         return not math.isfinite(float(token))
+    except OverflowError:
+        return True
     except ValueError:
         return False
 
@@ -462,7 +486,7 @@ def _float(data: dict[str, Value], name: str, where: str) -> float | None:
         return None
     v = data[name]
     if isinstance(v, str):
-        raise TirError(f"{where}: {name}: expected a number, got '{v}'")
+        raise TirError(f"{where}: expected a number, got '{v}'")
     return float(v)
 
 
@@ -474,7 +498,8 @@ def _out_of_range(name: str, value: float) -> str | None:
         lo, hi, open_lo, signed, why = RANGES[name]
         mag = abs(value) if signed else value
         if (mag <= lo if open_lo else mag < lo) or mag > hi:
-            rng = f"{'nonzero with magnitude' if signed else f'> {lo:g} and'} <= {hi:g}"
+            low = f"{'>' if open_lo else '>='} {lo:g} and"
+            rng = f"{'nonzero with magnitude' if signed else low} <= {hi:g}"
             return f"expected {rng} ({why}), got {value:g}"
     elif abs(value) > COEFFICIENT_LIMIT:
         return f"expected a magnitude <= {COEFFICIENT_LIMIT:g}, got {value:g}"
@@ -546,8 +571,17 @@ def _build(
             raise TirError(f"{at(name)}: {problem}")
     nompres = _float(flat, "NOMPRES", at("NOMPRES"))
     inflpres = _float(flat, "INFLPRES", at("INFLPRES"))
+    longvl = _float(flat, "LONGVL", at("LONGVL"))
+    for name, value in (("NOMPRES", nompres), ("INFLPRES", inflpres), ("LONGVL", longvl)):
+        problem = None if value is None else _out_of_range(name, value)
+        if problem:
+            raise TirError(f"{at(name)}: {problem}")
     dpi = (inflpres - nompres) / nompres if nompres and inflpres is not None else 0.0
     side = str(flat.get("TYRESIDE", "LEFT")).upper()
+    if side not in TYRESIDES:
+        raise TirError(
+            f"{at('TYRESIDE')}: expected one of {', '.join(TYRESIDES)}, got {flat['TYRESIDE']!r}"
+        )
     return TirData(
         path=path,
         sections=sections,
@@ -556,7 +590,7 @@ def _build(
         family=family,
         fnomin=fnomin,
         unloaded_radius=r0 * to_m if r0 is not None else None,
-        longvl=_float(flat, "LONGVL", where),
+        longvl=longvl,
         fittyp=fittyp,
         property_file_format=fmt,
         tyreside=side,
