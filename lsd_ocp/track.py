@@ -1006,7 +1006,7 @@ def _text_lines(path: Path, where: str) -> list[str]:
         raise TrackError(f"{where}: cannot read the file: {exc.strerror or exc}") from None
     nul = data.find(b"\x00")
     if nul >= 0:
-        raise TrackError(f"{where}: byte {nul} is a NUL byte: not a CSV text file")
+        raise TrackError(f"{where}: byte {nul} is a NUL byte: not UTF-8 CSV text (a binary file?)")
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
