@@ -3,6 +3,7 @@ output paths against the files a run reads (:func:`check_outputs`)."""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -107,3 +108,22 @@ def check_outputs(
 
     return check_output(output, derived, option=option, inputs=input_files(*inputs),
                         suffixes=suffixes)
+
+
+#: Longest file stem derived from a config's ``name`` (the suffixes such as ``_qss_speed.png``
+#: must still fit the 255-byte file-name limit of common file systems).
+MAX_STEM = 80
+
+
+def safe_stem(name: str, fallback: str = "result") -> str:
+    """A file-name stem from a config's free-text ``name``: characters other than letters,
+    digits, ``.``, ``_``, ``+`` and ``-`` become ``_`` (so a name can never hold a path
+    separator, ``..`` or a newline), leading dots are dropped and the stem is cut to
+    :data:`MAX_STEM` characters; an empty result is ``fallback``."""
+    stem = re.sub(r"[^A-Za-z0-9._+-]", "_", str(name)).lstrip(".")[:MAX_STEM]
+    return stem or fallback
+
+
+def default_output(name: str, tail: str, fallback: str = "result") -> Path:
+    """``results/<safe name><tail>``: the default output of a run of the config ``name``."""
+    return Path("results") / f"{safe_stem(name, fallback)}{tail}"

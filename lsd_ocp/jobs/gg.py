@@ -11,7 +11,13 @@ import numpy as np
 
 from lsd_ocp import plots, results
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, load_car
+from lsd_ocp.jobs.common import (
+    LoadedCar,
+    build_models,
+    check_outputs,
+    default_output,
+    load_car,
+)
 from lsd_ocp.qss.gg import GGResult, GGSolver
 from lsd_ocp.qss.gg_problem import POINT_UNITS
 
@@ -151,7 +157,7 @@ def run(
     names = [lc.car.name for lc in loaded]
     if len(set(names)) != len(names):
         names = [f"{lc.car.name}_{i}" for i, lc in enumerate(loaded)]
-    base = Path(output) if output is not None else Path("results") / f"{names[0]}_gg.h5"
+    base = Path(output) if output is not None else default_output(names[0], "_gg.h5", "car")
     per_car = [base if len(loaded) == 1 else base.with_name(f"{base.stem}_{n}.h5") for n in names]
     check_outputs(base, [*(p for p in per_car if p != base), base.with_suffix(".png"),
                          base.with_name(base.stem + "_diff.png")], inputs=[*configs, diff])

@@ -21,7 +21,7 @@ import numpy as np
 from lsd_ocp import plots, results
 from lsd_ocp.config.loader import Source, dump_resolved, load_data, validate
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs
+from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, default_output
 from lsd_ocp.jobs.gg import to_result_file
 from lsd_ocp.qss.gg import GGResult, GGSolver
 from lsd_ocp.qss.lap import QSSLap, qss_lap
@@ -161,7 +161,7 @@ def run_qss(
             "active differential (--diff configs/diffs/active.yaml)"
         )
     cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss")
-    out = Path(output) if output is not None else Path("results") / f"{cfg.name}_qss.h5"
+    out = Path(output) if output is not None else default_output(cfg.name, "_qss.h5", "track")
     check_outputs(out, [out.with_name(out.stem + "_speed.png"),
                         out.with_name(out.stem + "_map.png")], inputs=[path, diff])
     track = build_lap_track(path, cfg)

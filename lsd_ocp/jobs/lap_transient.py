@@ -285,7 +285,7 @@ def run_transient(
         IPOPT did not converge (raised after the file, marked unconverged, is written).
     """
     from lsd_ocp.config.ocp import TransientSettings
-    from lsd_ocp.jobs.common import check_outputs
+    from lsd_ocp.jobs.common import check_outputs, default_output
     from lsd_ocp.jobs.lap import build_lap_track, load_lap_config
     from lsd_ocp.ocp import plots as ocp_plots
     from lsd_ocp.ocp.result import GROUP
@@ -302,7 +302,7 @@ def run_transient(
         st = st.model_copy(update={"diff": "car"})
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
     out = Path(output) if output is not None else (
-        Path("results") / f"{cfg.name}_transient_{mode}.h5"
+        default_output(cfg.name, f"_transient_{mode}.h5", "track")
     )
     check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in ("map", "traces", "wear")],
                   inputs=[path, diff_file])

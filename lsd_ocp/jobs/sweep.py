@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import check_outputs
+from lsd_ocp.jobs.common import check_outputs, default_output
 from lsd_ocp.results import WriteError
 from lsd_ocp.sweep import plots as sweep_plots
 from lsd_ocp.sweep.run import check_scheduler_address, execute
@@ -97,7 +97,7 @@ def run_sweep(
     """
     sweep = load_sweep(path)
     spec = sweep.spec
-    out = Path(output or spec.output or Path("results") / f"{spec.name}_sweep.h5")
+    out = Path(output or spec.output or default_output(spec.name, "_sweep.h5", "sweep"))
     check_outputs(out, inputs=[path], option="-o/--output" if output else
                   f"{path}: output" if spec.output else "-o/--output (default)")
     if scheduler is None and spec.scheduler is not None:
