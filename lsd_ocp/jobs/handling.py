@@ -13,7 +13,13 @@ import numpy as np
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, load_car
+from lsd_ocp.jobs.common import (
+    LoadedCar,
+    build_models,
+    check_outputs,
+    default_output,
+    load_car,
+)
 from lsd_ocp.qss.gg import GGResult
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import (
@@ -32,6 +38,9 @@ from lsd_ocp.qss.handling import (
 MIN_GRID_STEP = 0.02
 #: Largest accepted grid step [m/s^2].
 MAX_GRID_STEP = 5.0
+#: Most driver steps of one ``sim`` run (``duration / sim.step``): the shipped skid pan is
+#: 2,100; each step is one DAE integration, so this bounds a run to minutes, not days.
+MAX_SIM_STEPS = 60_000
 
 
 def handling_settings(car: Any):
@@ -208,7 +217,7 @@ def run_grid(
     names = [lc.car.name for lc in loaded]
     if len(set(names)) != len(names):
         names = [f"{n}_{i}" for i, n in enumerate(names)]
-    base = Path(output) if output is not None else Path("results") / f"{names[0]}_gg.h5"
+    base = Path(output) if output is not None else default_output(names[0], "_gg.h5", "car")
     check_outputs(base, [base.with_name(f"{base.stem}_{n}.h5") for n in names
                          if len(loaded) > 1], inputs=[*configs, diff])
     jobs = []
@@ -425,6 +434,46 @@ def _speed_target(man, track):
     return f, float(lap.lap_time), lap
 
 
+def _key_where(path: str | Path, key: tuple[str, ...]) -> str:
+    """``file:line`` of ``key`` in the config ``path`` (or of its deepest key that is there)."""
+    from lsd_ocp.config.loader import _display, load_data
+
+    _, src = load_data(path)
+    f, line = src.locate(key)
+    return f"{_display(f)}:{line}" if line else _display(f)
+
+
+def _check_sim_steps(path: str | Path, man: Any, duration: float | None = None) -> None:
+    """Refuse, before the run, more than :data:`MAX_SIM_STEPS` driver steps.
+
+    The run lasts ``sim.duration``, else to the end of ``speed.time``, else the QSS lap time
+    (``duration``, known once the lap is solved); the error names the key that sets it.
+    """
+    step = man.sim.step
+    if man.sim.duration is not None:
+        duration, key, why = man.sim.duration, ("sim", "duration"), ""
+    elif man.speed.kind == "time" and man.speed.time:
+        duration, key, why = float(man.speed.time[-1]), ("speed", "time"), " (no sim.duration)"
+    elif duration is not None:
+        key, why = ("sim", "duration"), f" (not set: the QSS lap time {duration:.1f} s)"
+    else:
+        return
+    late = [t for t in man.sim.check_times if t > duration]
+    if late:
+        raise InputError(
+            f"{_key_where(path, ('sim', 'check_times'))}: sim.check_times: {late[0]:g} s is "
+            f"after the end of the run at {duration:g} s{why}"
+        )
+    n = duration / step
+    if n <= MAX_SIM_STEPS:
+        return
+    raise InputError(
+        f"{_key_where(path, key)}: {'.'.join(key)}: a run of {duration:g} s{why} at sim.step "
+        f"{step:g} s is {n:,.0f} driver steps; at most {MAX_SIM_STEPS:,} (a larger sim.step "
+        "or a shorter run)"
+    )
+
+
 def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
     """``lsd-ocp sim MANOEUVRE.yaml``: the closed-loop run, its eigenvalues over time, the
     Table 6.4 comparison at ``sim.check_times``; HDF5 (group ``sim``) and PNG."""
@@ -433,11 +482,13 @@ def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
 
     t0 = time.perf_counter()
     man = load_manoeuvre(manoeuvre_path)
-    out = Path(output) if output is not None else Path("results") / f"{man.name}_sim.h5"
+    out = Path(output) if output is not None else default_output(man.name, "_sim.h5", "manoeuvre")
     check_outputs(out, [out.with_suffix(".png")], inputs=[manoeuvre_path])
+    _check_sim_steps(manoeuvre_path, man)
     track = man.path.build(man.name)
     target, t_end, _ = _speed_target(man, track)
     duration = man.sim.duration or t_end
+    _check_sim_steps(manoeuvre_path, man, duration)
     start = man.start_speed or target(0.0, 0.0)
     n_u_extra = 1 if man.vehicle.differential.type == "active" else 0
     sim = Simulator(
