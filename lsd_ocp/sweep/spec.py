@@ -29,7 +29,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, field_validator, model_validator
 
-from lsd_ocp.config._base import Bounded, BoundedInt, IncreasingSpeeds, StrictModel
+from lsd_ocp.config._base import (
+    Bounded,
+    BoundedInt,
+    IncreasingSpeeds,
+    StrictModel,
+    field_error,
+)
 from lsd_ocp.config.loader import Source, _display, load_data, read_yaml, validate
 from lsd_ocp.errors import ConfigError
 
@@ -52,6 +58,9 @@ __all__ = [
 DEFAULT_MAP_POINTS = 25
 #: Values per parameter above which a grid is refused as a probable typo.
 MAX_GRID_VALUES = 10_000
+#: Most points of one sweep (the product of the parameters' value counts), refused before any
+#: point is built: at about a second per GG-area point this is a day of one core.
+MAX_POINTS = 100_000
 TRACK_PREFIX = "track."
 #: Largest magnitude of a grid's start, stop and step, and of a listed number: beyond it no
 #: config value is plausible (the schema's ranges are far narrower), so it is a typo.
@@ -236,6 +245,11 @@ class SweepSpec(StrictModel):
         for kp in self.parameters:
             if kp in self.set:
                 raise ValueError(f"{kp} is both fixed (set) and varied (parameters)")
+        n = math.prod(len(v) for v in self.parameters.values())
+        if n > MAX_POINTS:
+            counts = " x ".join(str(len(v)) for v in self.parameters.values())
+            raise field_error("parameters", f"{counts} = {n:,} points; at most {MAX_POINTS:,} "
+                              "per sweep (coarser grids, or several sweeps)")
         if self.scheduler is not None and "://" not in self.scheduler:
             raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, got "
                              f"{self.scheduler!r}")
@@ -406,10 +420,16 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
     from lsd_ocp.config.lap import LapConfig
 
     path = Path(path)
+    raw, raw_lines = read_yaml(path)
+    sweep_file = _display(path)
+    out = raw.get("output") if isinstance(raw, dict) else None
+    if isinstance(out, str) and not out.lower().endswith(".h5"):
+        # checked on the raw text: the loader would embed a .yaml output as a section
+        line = raw_lines.get(("output",))
+        raise ConfigError(f"{sweep_file}{f':{line}' if line else ''}: output: expected an HDF5 "
+                          f"file name ending in .h5, got {out!r}")
     data, src = load_data(path)
     spec: SweepSpec = validate(data, SweepSpec, src)
-    raw, _ = read_yaml(path)
-    sweep_file = _display(path)
 
     def where(section: str, kp: str) -> str:
         line = src.lines.get((section, kp))
@@ -472,9 +492,11 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
     errors = check({}, "set", None)
     if errors:
         raise ConfigError(errors)
-    for kp, vals in spec.parameters.items():
-        for v in vals:
-            errors.extend(check({kp: v}, "parameters", kp))
+    for kp, vals in spec.parameters.items():  # one line per parameter: its first bad value
+        bad = [m for v in vals if (m := check({kp: v}, "parameters", kp))]
+        if bad:
+            more = f" (and {len(bad) - 1} more of its {len(vals)} values)" if len(bad) > 1 else ""
+            errors.append(bad[0][0] + more)
     if not errors and len(sweep.points) <= check_points:
         seen: set[str] = set()
         for p in sweep.points:
