@@ -268,10 +268,12 @@ def _from_gg(rf: results.ResultFile, path: Path) -> Cloud:
             "envelope points failed); re-run 'lsd-ocp gg' before fitting")
     car = _car_section("gg", _config(rf.attrs, path), path)
     i, j = (2, 3) if _layout(car, path) == "rwd" else (0, 1)
-    dw = omega[..., i] - omega[..., j]
+    with np.errstate(invalid="ignore"):  # inf - inf: dropped below
+        dw = omega[..., i] - omega[..., j]
     sp = np.broadcast_to(speeds[:, None], T_in.shape)
     b = np.broadcast_to(np.arange(speeds.size)[:, None], T_in.shape)
-    ok = conv & np.isfinite(T_in) & np.isfinite(T_lock)
+    # every array a point's fit uses must be finite there (a NaN slip speed broke the fit)
+    ok = conv & np.isfinite(T_in) & np.isfinite(T_lock) & np.isfinite(dw) & np.isfinite(sp)
     return Cloud(T_in[ok], T_lock[ok], dw[ok], sp[ok].astype(float), b[ok].astype(int), speeds,
                  "gg", dict(rf.attrs), int((~ok).sum()), path,
                  dict(rf.group_attrs.get("envelope", {})))
@@ -325,7 +327,7 @@ def _from_lap(rf: results.ResultFile, path: Path) -> Cloud:
     if not T_in.size == T_lock.size == dw.size == speed.size:
         raise InputError(f"{path}: the lap group's gamma_t, T_bias, dw and speed differ in "
                          "length")
-    ok = np.isfinite(T_in) & np.isfinite(T_lock) & np.isfinite(dw)
+    ok = np.isfinite(T_in) & np.isfinite(T_lock) & np.isfinite(dw) & np.isfinite(speed)
     n_bad = int((~ok).sum())
     start = np.zeros(T_in.shape, bool)
     if not bool(attrs.get("closed", True)) and start.size:
