@@ -795,12 +795,19 @@ def _embedded_kind_errors(data: Any, schema: Any, src: Source) -> dict[KeyPath, 
             else:
                 sub = sub.get(part) if isinstance(sub, Mapping) else None
         found = detect_kind(sub)
-        if want is None or found is None or found == want:
+        if found is None or found == want:
             continue
+        expected = f"{_a(want)} file" if want is not None else None
+        if expected is None:  # a section that is no kind of file of its own (vehicle:, aero:)
+            tp = _field_type(schema, prefix)
+            model = _members(tp)[0] if tp is not None and len(_members(tp)) == 1 else None
+            if not (isinstance(model, type) and issubclass(model, BaseModel)):
+                continue
+            expected = f"the keys of the `{prefix[-1]}` section"
         parent = max((p for p in src.files if p == prefix[: len(p)] and p != prefix), key=len)
         out[prefix] = (
             f"{_display(src.files[parent])}: {_key_str(prefix)}: {_display(file)} is "
-            f"{_a(found)} file; expected {_a(want)} file here"
+            f"{_a(found)} file; expected {expected} here"
         )
     return out
 
@@ -837,6 +844,8 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
 
         wrong = _embedded_kind_errors(data, schema, src)
         lines = list(wrong.values())
+        # (error type, mapping) -> (index in lines, its keys, where the first one is)
+        unknown: dict[tuple[str, KeyPath], tuple[int, list[str], str]] = {}
         for err in errors:
             loc = _data_loc(data, tuple(err.get("loc", ())))
             if any(loc[: len(p)] == p for p in wrong):
@@ -852,8 +861,53 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
                     continue
             fl, line = src.locate(loc)
             where = f"{_display(fl)}{f':{line}' if line else ''}"
+            kind = err.get("type")
+            if kind in ("extra_forbidden", "missing") and loc:
+                group = (kind, loc[:-1])
+                if group in unknown:  # several unknown (or missing) keys of a mapping: one line
+                    unknown[group][1].append(str(loc[-1]))
+                    continue
+                unknown[group] = (len(lines), [str(loc[-1])], where)
             lines.append(f"{where}: {_key_str(loc)}: {_friendly(err, schema, loc, data)}")
+        for (kind, parent), (index, keys, where) in unknown.items():
+            if len(keys) < 2:
+                continue
+            if kind == "missing":
+                lines[index] = (
+                    f"{where}: {_key_str(parent)}: {len(keys)} required keys are missing: "
+                    f"{', '.join(keys)}"
+                )
+                continue
+            valid = lines[index].partition("; valid keys here: ")[2]
+            hint = f"; valid keys here: {valid}" if valid else ""
+            lines[index] = (
+                f"{where}: {_key_str(parent)}: {len(keys)} unknown keys: {', '.join(keys)}"
+                f"{_other_member(schema, data, parent, keys)}{hint}"
+            )
         raise ConfigError(list(dict.fromkeys(lines))) from None
+
+
+def _other_member(schema: Any, data: Any, parent: KeyPath, keys: list[str]) -> str:
+    """' (keys of a `type: plate` differential)' when every key in ``keys`` belongs to one
+    other member of the discriminated union that the mapping at ``parent`` is; else ''."""
+    import typing
+
+    tp: Any = schema
+    sub = data
+    for part in parent:
+        sub = sub.get(part) if isinstance(sub, Mapping) else None
+        tp = _field_type(tp, (part,)) if tp is not None else None
+    for m in _members(tp) if tp is not None else []:
+        if not (isinstance(m, type) and issubclass(m, BaseModel)) or not set(keys) <= set(
+            m.model_fields
+        ):
+            continue
+        for name, f in m.model_fields.items():
+            if typing.get_origin(f.annotation) is typing.Literal and isinstance(sub, Mapping):
+                (tag, *_) = typing.get_args(f.annotation)
+                if sub.get(name) != tag:
+                    return f" (keys of `{name}: {tag}`)"
+    return ""
 
 
 def load(path: str | Path, schema: type[M] | Any) -> M:
