@@ -206,6 +206,12 @@ def _refuse_input(path: Path, inputs: Iterable[Path], option: str) -> None:
                              "refusing to overwrite it, choose another file")
 
 
+#: Bytes a staged or backup copy adds to an output's file name (see :func:`_tmp_name`).
+TMP_NAME_EXTRA = 24
+#: Longest path the system opens, bytes (Linux PATH_MAX, with its NUL).
+PATH_MAX = 4096
+
+
 def _unwritable(path: Path) -> str | None:
     """Why ``path`` cannot be written as a result file, or None."""
     if not path.name or path.name in (".", ".."):
@@ -224,6 +230,21 @@ def _unwritable(path: Path) -> str | None:
         parent = parent.parent
     if not parent.is_dir():
         return f"{parent} is a file, not a directory"
+    try:
+        name_max = int(os.pathconf(parent, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        name_max = 255
+    # the staged copy is named ".<name>.<8 random>.tmp<suffix>" (_tmp_name), a backup
+    # ".<name>.<pid>.bak.tmp": both must fit the file system's name limit as well
+    room = name_max - TMP_NAME_EXTRA - len(path.suffix.encode())
+    for part in path.parts:
+        if len(os.fsencode(part)) > name_max:
+            return f"a path component is {len(os.fsencode(part))} bytes; the limit is {name_max}"
+    if len(os.fsencode(path.name)) > room:
+        return (f"the file name is {len(os.fsencode(path.name))} bytes; at most {room} (the "
+                f"file system's {name_max}, less room for the staged copy's name)")
+    if len(os.fsencode(os.path.abspath(path))) + TMP_NAME_EXTRA >= PATH_MAX:
+        return f"the path is longer than {PATH_MAX - TMP_NAME_EXTRA} bytes"
     if not os.access(parent, os.W_OK | os.X_OK):
         return f"directory {parent} is not writable"
     if os.path.lexists(path) and not os.access(path, os.W_OK):

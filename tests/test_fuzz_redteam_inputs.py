@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import typing
 from pathlib import Path
 
@@ -487,3 +488,42 @@ def test_fit_source_drops_exactly_its_non_finite_points(tmp_path, name):
     assert good.n - bad.n == 2 * 4
     assert np.all(np.isfinite(bad.T_in)) and np.all(np.isfinite(bad.dw))
     assert np.all(np.isfinite(bad.T_lock)) and np.all(np.isfinite(bad.speed))
+
+
+# ---------------------------------------------------------------------------------------------
+# output names the file system cannot hold
+# ---------------------------------------------------------------------------------------------
+def _name_room(d: Path, suffix: str = ".h5") -> int:
+    from lsd_ocp import results
+
+    return int(os.pathconf(d, "PC_NAME_MAX")) - results.TMP_NAME_EXTRA - len(suffix)
+
+
+def test_output_name_limit_is_exact(tmp_path):
+    from lsd_ocp import results
+
+    room = _name_room(tmp_path)
+    ok = tmp_path / ("x" * (room - 3) + ".h5")
+    assert results.check_output(ok) == ok
+    for n in (room - 2, room + 10, 300, 1000):
+        with pytest.raises(results.InputError, match="bytes"):
+            results.check_output(tmp_path / ("x" * n + ".h5"))
+    # multi-byte characters count as bytes
+    with pytest.raises(results.InputError, match="bytes"):
+        results.check_output(tmp_path / ("\u00e9" * (room // 2 + 1) + ".h5"))
+
+
+@pytest.mark.parametrize("extra", [0, 40, 200])
+def test_long_output_names_are_refused_before_work(tmp_path, extra):
+    """The derived PNG names (``<stem>_speed.png``) are checked too."""
+    t = _track_file(tmp_path)
+    stem = "y" * (_name_room(tmp_path) - 3 - len("_speed.png") + len(".h5") + 1 + extra)
+    _rejected(tmp_path, ["lap", t, "-o", tmp_path / f"{stem}.h5"], "-o/--output", "bytes")
+
+
+def test_a_deep_output_path_is_refused_before_work(tmp_path):
+    from lsd_ocp import results
+
+    t = _track_file(tmp_path)
+    deep = tmp_path.joinpath(*(["d" * 200] * (results.PATH_MAX // 200 + 1))) / "o.h5"
+    _rejected(tmp_path, ["lap", t, "-o", deep], "-o/--output", "path is longer")
