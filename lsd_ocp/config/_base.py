@@ -91,7 +91,10 @@ class Bounds:
         that is violated and the whole range, e.g. ``must be <= 50000.0, got 1e+30 (plausible
         range [50, 50000] kg)``.  A value <= 0 of a quantity whose range is positive is told
         ``must be > 0`` first (the physical law before the plausibility limit)."""
-        x = float(v)
+        try:
+            x = float(v)
+        except OverflowError:  # an integer of hundreds of digits
+            x = math.inf if v > 0 else -math.inf
         if self.contains(x):
             return v
         below = x <= self.lo if self.lo_open else x < self.lo
@@ -105,8 +108,14 @@ class Bounds:
         raise PydanticCustomError(
             "out_of_range",
             "must be {op} {limit}, got {value} (plausible range {range}{unit})",
-            {"op": op, "limit": repr(limit), "value": repr(v), "range": self.text(), "unit": unit},
+            {"op": op, "limit": repr(limit), "value": _short(repr(v)), "range": self.text(),
+             "unit": unit},
         )
+
+
+def _short(text: str, n: int = 40) -> str:
+    """``text``, cut to ``n`` characters (a 400-digit integer in a message)."""
+    return text if len(text) <= n else f"{text[: n - 20]}... ({len(text)} characters)"
 
 
 #: A float in exponent notation without a decimal point or exponent sign (``1e5``, ``1.0e5``):

@@ -325,15 +325,28 @@ class _Converter:
             return out
         if isinstance(node, yaml.SequenceNode):
             return [self.data(v, (*prefix, i)) for i, v in enumerate(node.value)]
-        return self.scalar(node)
+        return self.scalar(node, prefix)
 
-    def scalar(self, node: yaml.Node) -> Any:
+    def scalar(self, node: yaml.Node, prefix: KeyPath = ()) -> Any:
+        line = node.start_mark.line + 1
+        key = f" {_key_str(prefix)}:" if prefix else ""
         try:
-            return self.constructor.construct_object(node)
+            value = self.constructor.construct_object(node)
         except yaml.YAMLError as exc:  # e.g. an unknown tag
-            line = node.start_mark.line + 1
             problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-            raise ConfigError(f"{self.name}:{line}: invalid YAML: {problem}") from None
+            raise ConfigError(f"{self.name}:{line}:{key} invalid YAML: {problem}") from None
+        if (
+            isinstance(value, int | float)
+            and not isinstance(value, bool)
+            and isinstance(node.value, str)
+            and ":" in node.value
+            and node.style is None
+        ):  # YAML 1.1 base 60: 1:30 is 90
+            raise ConfigError(
+                f"{self.name}:{line}:{key} {node.value} is a base-60 number in YAML 1.1 "
+                f"({value!r}); write the number itself, or quote it if it is text"
+            )
+        return value
 
 
 def _yaml_error(name: str, exc: yaml.YAMLError) -> ConfigError:
@@ -862,6 +875,12 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
             fl, line = src.locate(loc)
             where = f"{_display(fl)}{f':{line}' if line else ''}"
             kind = err.get("type")
+            if loc and isinstance(loc[-1], int) and kind not in ("extra_forbidden", "missing"):
+                group = (f"element {kind}", loc[:-1])  # the same error in several elements
+                if group in unknown:
+                    unknown[group][1].append(str(loc[-1]))
+                    continue
+                unknown[group] = (len(lines), [str(loc[-1])], where)
             if kind in ("extra_forbidden", "missing") and loc:
                 group = (kind, loc[:-1])
                 if group in unknown:  # several unknown (or missing) keys of a mapping: one line
@@ -871,6 +890,13 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
             lines.append(f"{where}: {_key_str(loc)}: {_friendly(err, schema, loc, data)}")
         for (kind, parent), (index, keys, where) in unknown.items():
             if len(keys) < 2:
+                continue
+            if kind.startswith("element "):
+                message = lines[index].split(f"{_key_str((*parent, int(keys[0])))}: ", 1)[-1]
+                lines[index] = (
+                    f"{where}: {_key_str(parent)}[{', '.join(keys)}]: {message} (the first of "
+                    f"{len(keys)} elements)"
+                )
                 continue
             if kind == "missing":
                 lines[index] = (
