@@ -527,3 +527,37 @@ def test_a_deep_output_path_is_refused_before_work(tmp_path):
     t = _track_file(tmp_path)
     deep = tmp_path.joinpath(*(["d" * 200] * (results.PATH_MAX // 200 + 1))) / "o.h5"
     _rejected(tmp_path, ["lap", t, "-o", deep], "-o/--output", "path is longer")
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo", "dangling_symlink", "missing"])
+def test_fit_source_that_is_not_a_regular_file_says_what_it_is(tmp_path, kind):
+    p = tmp_path / "r.h5"
+    if kind == "directory":
+        p.mkdir()
+        want = "is a directory"
+    elif kind == "fifo":
+        os.mkfifo(p)
+        want = "not a regular file"
+    elif kind == "dangling_symlink":
+        p.symlink_to(tmp_path / "gone.h5")
+        want = "not found"
+    else:
+        want = "not found"
+    _rejected(tmp_path, ["fit-passive", p, "-o", tmp_path / "f.yaml"], "r.h5", want)
+
+
+@pytest.mark.parametrize("value", [7, 2.5, np.array([1.0, np.nan])])
+def test_fit_source_config_yaml_of_the_wrong_type_says_its_type(tmp_path, value):
+    import h5py
+
+    src = _gg_result(tmp_path / "r.h5")
+    with h5py.File(src, "a") as f:
+        f.attrs["config_yaml"] = value
+    line = _rejected(
+        tmp_path,
+        ["fit-passive", src, "-o", tmp_path / "f.yaml"],
+        "r.h5",
+        "config_yaml",
+        "expected the source's config as YAML text",
+    )
+    assert "empty" not in line

@@ -118,8 +118,9 @@ def _config(attrs: dict[str, Any], path: Path) -> dict[str, Any]:
             f"{path}: root attribute config_yaml is missing: the source's config (and so its "
             "driven axle) is unknown; re-run the source job to get a complete result file")
     if not isinstance(text, str) or not text.strip():
+        got = "an empty value" if isinstance(text, str) else f"{type(text).__name__} {text!r:.40}"
         raise InputError(f"{path}: root attribute config_yaml: expected the source's config as "
-                         "YAML text, got an empty value")
+                         f"YAML text, got {got}")
     from lsd_ocp.config.loader import parse_yaml  # the loader's limits (aliases, depth, keys)
     from lsd_ocp.errors import ConfigError
 
@@ -211,7 +212,10 @@ def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
     """
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"{path}: file not found")
+        why = ("is a directory, not a result file" if path.is_dir() else
+               "is not a regular file (a FIFO or a device?)" if path.exists() else
+               "file not found")
+        raise InputError(f"{path}: {why}")
     try:
         rf = results.read(path)
     except InputError:
