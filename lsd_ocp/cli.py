@@ -129,6 +129,39 @@ class SchedulerAddress(click.ParamType):
             self.fail(str(exc), param, ctx)
 
 
+def _path_problem(value: str) -> str | None:
+    """Why ``value`` cannot name a file at all (blank, a NUL byte, a name over 255 bytes)."""
+    import os
+
+    if not value.strip():
+        return "expected a file name, got an empty string"
+    if "\x00" in value:
+        return f"a file name cannot contain a NUL byte, got {value!r}"
+    limit = 255
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        limit = os.pathconf(os.path.dirname(os.path.abspath(value)) or "/", "PC_NAME_MAX")
+    long = [part for part in Path(value).parts if len(os.fsencode(part)) > limit]
+    if long:
+        return f"a file name may have at most {limit} bytes, got {len(os.fsencode(long[0]))}"
+    return None
+
+
+class InputFile(click.ParamType):
+    """A file argument or option: a path that can name a file (:func:`_path_problem`); whether
+    it exists and what it holds is the loader's to say (one line naming the file)."""
+
+    name = "file"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Path:
+        if isinstance(value, Path):
+            return value
+        problem = _path_problem(str(value))
+        if problem:  # an option's message starts with it; click names an argument itself
+            self.fail(f"{_opt(param)}: {problem}" if isinstance(param, click.Option) else problem,
+                      param, ctx)
+        return Path(value)
+
+
 class OutputPath(click.ParamType):
     """An output file: not empty, and writable as far as can be told before the run
     (:func:`lsd_ocp.results.check_output`; the job checks it again against its inputs)."""
@@ -141,6 +174,9 @@ class OutputPath(click.ParamType):
     def convert(self, value: Any, param: Any, ctx: Any) -> Path:
         from lsd_ocp.results import check_output
 
+        problem = _path_problem(str(value))
+        if problem:
+            self.fail(f"{_opt(param)}: {problem}", param, ctx)
         try:
             return check_output(str(value), option=_opt(param), suffixes=self.suffixes)
         except InputError as exc:
@@ -261,7 +297,7 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("config", type=click.Path(path_type=Path))
+@click.argument("config", type=InputFile())
 @_report_errors
 def check(config: Path) -> None:
     """Validate CONFIG (a car, differential, tyre or track file) and print it resolved, in SI."""
@@ -275,7 +311,7 @@ def check(config: Path) -> None:
 
 
 @main.command("diff-map")
-@click.argument("config", type=click.Path(path_type=Path))
+@click.argument("config", type=InputFile())
 @click.option(
     "-o",
     "--output",
@@ -333,11 +369,11 @@ def _grid_table(job) -> None:
 
 
 @main.command()
-@click.argument("configs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("configs", nargs=-1, required=True, type=InputFile())
 @click.option(
     "--diff",
     "diff",
-    type=click.Path(path_type=Path),
+    type=InputFile(),
     default=None,
     help="A differential YAML that replaces each car's differential.",
 )
@@ -428,7 +464,7 @@ def gg(
 
 
 @main.command()
-@click.argument("manoeuvre", type=click.Path(path_type=Path))
+@click.argument("manoeuvre", type=InputFile())
 @click.option(
     "-o",
     "--output",
@@ -449,7 +485,7 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
 
 
 @main.command()
-@click.argument("track", type=click.Path(path_type=Path))
+@click.argument("track", type=InputFile())
 @click.option(
     "--method",
     type=click.Choice(["qss", "transient"]),
@@ -486,6 +522,9 @@ def lap(
     """Lap time of the car named in the TRACK file."""
     from lsd_ocp.jobs import lap as job
 
+    if diff is not None and _path_problem(diff):
+        raise InputError(f"--diff: expected open, locked, optimal or a differential file, got "
+                         f"{diff!r}")
     if friction is not None and not (0.0 < friction <= 2.0):
         raise InputError(f"--friction: expected a scale in (0, 2], got {friction:g}")
     if diff is not None and str(diff) == "optimal":  # T_lock is a control: only the OCP has it
@@ -546,7 +585,7 @@ def lap(
 
 
 @main.command("fit-passive")
-@click.argument("results_file", metavar="RESULTS.h5", type=click.Path(path_type=Path))
+@click.argument("results_file", metavar="RESULTS.h5", type=InputFile())
 @click.option(
     "-o",
     "--output",
@@ -621,7 +660,7 @@ class _SweepCommand(click.Command):
 
 
 @main.command(cls=_SweepCommand)
-@click.argument("sweep_file", metavar="SWEEP.yaml", type=click.Path(path_type=Path))
+@click.argument("sweep_file", metavar="SWEEP.yaml", type=InputFile())
 @click.option(
     "--workers",
     type=FiniteInt(*WORKERS_RANGE),
