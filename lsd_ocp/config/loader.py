@@ -444,8 +444,8 @@ def _resolve(
             return data
         try:
             sub, sub_lines = read_yaml(target, budget)
-        except ConfigError as exc:
-            errors.extend(exc.messages)
+        except ConfigError as exc:  # the key that names the file, then what is wrong with it
+            errors.extend(f"{where}: {m}" for m in exc.messages)
             return data
         src.files[prefix] = target
         for k, v in sub_lines.items():

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from itertools import pairwise
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -104,6 +104,19 @@ class TorqueCurve(StrictModel):
     torque: list[Bounded(0.0, 2.0e4, "Nm")] = Field(
         min_length=3, max_length=1000, description="full-load torque [Nm]"
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _points(cls, data: Any) -> Any:
+        """Too few points in both lists is one problem of the curve (one message)."""
+        if isinstance(data, dict):
+            n = [len(v) for v in (data.get("speed_rpm"), data.get("torque")) if isinstance(v, list)]
+            if len(n) == 2 and max(n) < 3:
+                raise ValueError(
+                    f"a torque curve needs at least 3 points (speed_rpm and torque), got "
+                    f"{n[0]} and {n[1]}"
+                )
+        return data
 
     @model_validator(mode="after")
     def _shape(self) -> TorqueCurve:
