@@ -33,6 +33,7 @@ source) and what is wrong.  Nothing here reads YAML (see :mod:`lsd_ocp.config.tr
 from __future__ import annotations
 
 import math
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -995,13 +996,18 @@ def _text_lines(path: Path, where: str) -> list[str]:
     """The lines of a CSV data file: UTF-8 (a leading byte-order mark is dropped), at most
     :data:`MAX_CSV_BYTES`, no NUL bytes; CRLF and CR line ends are accepted."""
     try:
-        size = path.stat().st_size
-        if size > MAX_CSV_BYTES:
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):  # a FIFO or /dev/zero would block or never end
+            raise TrackError(f"{where}: not a regular file (a FIFO, device or directory?)")
+        if st.st_size > MAX_CSV_BYTES:
             raise TrackError(
-                f"{where}: the file is {size / 1e6:.1f} MB; at most "
+                f"{where}: the file is {st.st_size / 1e6:.1f} MB; at most "
                 f"{MAX_CSV_BYTES / 1e6:g} MB of CSV is read"
             )
-        data = path.read_bytes()
+        with path.open("rb") as fh:
+            data = fh.read(MAX_CSV_BYTES + 1)
+        if len(data) > MAX_CSV_BYTES:
+            raise TrackError(f"{where}: more than {MAX_CSV_BYTES / 1e6:g} MB of CSV")
     except OSError as exc:
         raise TrackError(f"{where}: cannot read the file: {exc.strerror or exc}") from None
     nul = data.find(b"\x00")
@@ -1027,7 +1033,7 @@ def read_tumftm_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarra
     """
     path = Path(path)
     where = _where(path)
-    if not path.is_file():
+    if not path.exists():
         raise TrackError(f"{where}: file not found")
     lines = _text_lines(path, where)
     if not lines or lines[0].replace(" ", "").lower() != TUMFTM_HEADER.replace(" ", ""):
@@ -1407,7 +1413,7 @@ def read_logged_csv(path: str | Path) -> dict[str, np.ndarray]:
     """
     path = Path(path)
     where = _where(path)
-    if not path.is_file():
+    if not path.exists():
         raise TrackError(f"{where}: file not found")
     text_lines = _text_lines(path, where)
     lines = [

@@ -561,3 +561,58 @@ def test_fit_source_config_yaml_of_the_wrong_type_says_its_type(tmp_path, value)
         "expected the source's config as YAML text",
     )
     assert "empty" not in line
+
+
+# ---------------------------------------------------------------------------------------------
+# sweeps over track geometry: what lap would reject is refused before any point runs
+# ---------------------------------------------------------------------------------------------
+def _lap_sweep(d: Path, parameters: dict) -> Path:
+    t = _track_file(d, step=10.0)
+    s = {
+        "name": "s",
+        "parameters": parameters,
+        "metric": {"type": "qss_lap", "track": str(t), "speeds": [20.0, 40.0], "points": 9},
+    }
+    p = d / "s.yaml"
+    p.write_text(yaml.safe_dump(s, sort_keys=False))
+    return p
+
+
+@pytest.mark.parametrize(
+    ("key", "values", "why"),
+    [
+        ("track.source.step", [10.0, 60.0], "tightest bend"),
+        ("track.source.step", [90.0, 10.0], "tightest bend"),
+        ("track.source.smoothing", [20.0, 1000.0], "leaves the road"),
+        ("track.source.smoothing", [500.0], "leaves the road"),
+    ],
+)
+def test_sweep_point_whose_track_lap_rejects_is_refused_up_front(tmp_path, key, values, why):
+    p = _lap_sweep(tmp_path, {key: values})
+    bad = next(i for i, v in enumerate(values) if v in (60.0, 90.0, 1000.0, 500.0))
+    line = _rejected(
+        tmp_path,
+        ["sweep", p, "-o", tmp_path / "o.h5", "--workers", "1"],
+        "s.yaml",
+        f"parameters.{key}",
+        why,
+        f"point {bad + 1}",
+    )
+    assert line.split(" (point ")[0].count("source.") == 1  # the key once, not twice
+
+
+@pytest.mark.parametrize("kind", ["fifo", "dev_zero", "directory"])
+def test_csv_reader_refuses_what_is_not_a_regular_file(tmp_path, kind):
+    """The reader never blocks on a FIFO or reads /dev/zero without end (the loader refuses
+    them first on the command line; this is the library call)."""
+    p = tmp_path / "c.csv"
+    if kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "dev_zero":
+        p.symlink_to("/dev/zero")
+    else:
+        p.mkdir()
+    with pytest.raises(track_mod.TrackError, match="not a regular file"):
+        track_mod.read_tumftm_csv(p)
+    with pytest.raises(track_mod.TrackError, match="not a regular file"):
+        track_mod.read_logged_csv(p)

@@ -14,6 +14,13 @@ track file's ``transient:`` section before the points are made, so a ``track.tra
 parameter overrides them.  A point is the base with its values set; it is validated with the
 car (and track) schema, so an unknown key path or a value out of range is reported against the
 sweep file's line.
+
+Bad points are refused up front, never run: a sweep of more than ``MAX_POINTS`` points, a
+parameter value or a point that fails the schema (one line per parameter: its first bad value),
+and a track geometry that ``lap`` would reject (``track.source.*`` parameters: the first
+``MAX_GEOMETRY_CHECKS`` distinct geometries are built before any point runs).  Only what shows
+when a point is solved (a solver that does not converge, a geometry past that count) is a
+failed point, stored with its reason in the result file (``--retry-failed``).
 """
 
 from __future__ import annotations
@@ -506,9 +513,54 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
                     errors.append(f"{m} (point {p.index + 1}: {_point_text(p.values)})")
             if len(errors) >= 10:
                 break
+    if not errors and track is not None:
+        errors = _check_geometries(sweep, car, track, where, sweep_file)
     if errors:
         raise ConfigError(list(dict.fromkeys(errors)))
     return sweep
+
+
+#: Distinct track geometries of a sweep built before any point runs (each takes 0.1-1 s);
+#: the points of further geometries report a bad one as a failed point.
+MAX_GEOMETRY_CHECKS = 20
+
+
+def _check_geometries(sweep: Sweep, car: dict[str, Any], track: dict[str, Any], where: Any,
+                      sweep_file: str) -> list[str]:
+    """Build each distinct track geometry of the sweep (``track.source.*`` parameters, or the
+    track file's own) as ``lap`` would; what ``lap`` would reject is one line naming the
+    parameter and the point, so that no point is run on a track that cannot be built."""
+    from lsd_ocp.config.lap import LapConfig
+    from lsd_ocp.track import TrackError
+
+    src_keys = [k for k in sweep.spec.parameters if k.startswith(f"{TRACK_PREFIX}source")]
+    seen: set[str] = set()
+    for p in sweep.points:
+        values = {k: p.values[k] for k in src_keys}
+        _, t = _apply(car, track, values)
+        key = json.dumps(t.get("source"), sort_keys=True, default=str)
+        if key in seen:
+            continue
+        seen.add(key)
+        if len(seen) > MAX_GEOMETRY_CHECKS:
+            break
+        try:
+            cfg = LapConfig.model_validate(t)
+            cfg.source.build(cfg.name)
+        except TrackError as exc:
+            msg = str(exc)
+            if msg.startswith(f"{cfg.name}: "):
+                msg = msg[len(cfg.name) + 2:]
+            field = f"source.{exc.key}" if exc.key else "source"
+            if not values:
+                return [f"{sweep_file}: metric.track: {field}: {msg}"]
+            named = f"{TRACK_PREFIX}{field}"
+            kp, what = (named, "") if named in values else (src_keys[0], f"{field}: ")
+            return [f"{where('parameters', kp)}: {what}{msg} (point {p.index + 1}: "
+                    f"{_point_text(values)})"]
+        except Exception:  # the point's own run reports anything else
+            continue
+    return []
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
