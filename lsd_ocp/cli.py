@@ -17,6 +17,7 @@ from typing import Any
 import click
 
 from lsd_ocp import __version__
+from lsd_ocp.config._base import is_file
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError, SolverError
 
 # --------------------------------------------------------------------------------------------
@@ -222,7 +223,7 @@ def _input_paths(kwargs: dict[str, Any]) -> list[Path]:
         if k == "output" or v is None or isinstance(v, bool):
             continue
         for item in v if isinstance(v, tuple | list) else [v]:
-            if isinstance(item, str | Path) and Path(item).is_file():
+            if isinstance(item, str | Path) and is_file(item):
                 out.append(Path(item))
     return out
 

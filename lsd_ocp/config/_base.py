@@ -108,8 +108,13 @@ class Bounds:
         raise PydanticCustomError(
             "out_of_range",
             "must be {op} {limit}, got {value} (plausible range {range}{unit})",
-            {"op": op, "limit": repr(limit), "value": _short(repr(v)), "range": self.text(),
-             "unit": unit},
+            {
+                "op": op,
+                "limit": repr(limit),
+                "value": _short(repr(v)),
+                "range": self.text(),
+                "unit": unit,
+            },
         )
 
 
@@ -180,6 +185,15 @@ def field_error(
 Fraction = Bounded(0.0, 1.0, "1")
 #: An existing file, already resolved to an absolute path by the loader (strings accepted).
 FilePath = Annotated[Path, Field(strict=False)]
+
+
+def is_file(path: str | Path) -> bool:
+    """Whether ``path`` is an existing regular file; False (not an OSError) for a name the
+    system cannot look up at all (too long, a NUL byte, a loop of links)."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def _strictly_increasing(values: list[float]) -> list[float]:

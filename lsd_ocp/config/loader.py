@@ -34,7 +34,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
-from lsd_ocp.config._base import PATH_SUFFIXES
+from lsd_ocp.config._base import PATH_SUFFIXES, is_file
 from lsd_ocp.errors import ConfigError
 
 M = TypeVar("M", bound=BaseModel)
@@ -110,7 +110,7 @@ def read_text(path: Path, *, what: str = "YAML", latin1: bool = False) -> str:
     often written by Windows tools) non-UTF-8 bytes are read as Latin-1 instead.
     """
     name = _display(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ConfigError(f"{name}: file not found")
     try:
         size = path.stat().st_size
@@ -430,7 +430,7 @@ def _resolve(
         target = (base / data).expanduser()
         here, line = src.locate(prefix)
         where = f"{_display(here)}{f':{line}' if line else ''}: {_key_str(prefix)}"
-        if not target.is_file():
+        if not is_file(target):
             errors.append(f"{where}: file not found: {data} (looked for {_display(target)})")
             return data
         target = target.resolve()
@@ -459,7 +459,7 @@ def load_data(path: str | Path) -> tuple[Any, Source]:
     path = Path(path)
     budget = _Budget()
     data, lines = read_yaml(path, budget)
-    src = Source(files={(): path.resolve() if path.exists() else path}, lines=dict(lines))
+    src = Source(files={(): path.resolve() if is_file(path) else path}, lines=dict(lines))
     errors: list[str] = []
     merged = _resolve(data, path.resolve().parent, (), src, (path.resolve(),), errors, budget)
     if errors:

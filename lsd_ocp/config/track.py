@@ -28,7 +28,14 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from lsd_ocp import track as _track
-from lsd_ocp.config._base import Bounded, BoundedInt, FilePath, StrictModel, field_error
+from lsd_ocp.config._base import (
+    Bounded,
+    BoundedInt,
+    FilePath,
+    StrictModel,
+    field_error,
+    is_file,
+)
 from lsd_ocp.track import Track
 
 __all__ = [
@@ -44,7 +51,7 @@ __all__ = [
 
 
 def _existing(path: Path) -> Path:
-    if not Path(path).is_file():
+    if not is_file(path):
         raise ValueError(f"file not found: {path}")
     return Path(path)
 

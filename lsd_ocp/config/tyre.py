@@ -23,7 +23,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BeforeValidator, Field, PrivateAttr, field_validator, model_validator
 
-from lsd_ocp.config._base import Bounded, FilePath, StrictModel, field_error
+from lsd_ocp.config._base import Bounded, FilePath, StrictModel, field_error, is_file
 from lsd_ocp.models.tir import SCALING_NAMES, TirData, read_tir
 
 __all__ = ["MFTyreConfig", "SimplifiedTyreConfig", "TyreConfig", "describe_tyre"]
@@ -126,7 +126,7 @@ class MFTyreConfig(StrictModel):
     @classmethod
     def _tir_readable(cls, v: Path) -> Path:
         v = Path(v).expanduser()
-        if not v.is_file():
+        if not is_file(v):
             raise ValueError(f"file not found: {v}")
         read_tir(v)  # a TirError (a ValueError) names the .tir file, section and key
         return v.resolve()

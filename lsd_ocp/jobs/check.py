@@ -8,6 +8,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from lsd_ocp.config._base import is_file
 from lsd_ocp.config.loader import (
     Source,
     _display,
@@ -85,7 +86,7 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
     """
     path = Path(path)
     if path.suffix.lower() == ".tir":
-        if not path.is_file():
+        if not is_file(path):
             raise ConfigError(f"{_display(path)}: file not found")
         data: Any = {"model": "mf", "tir": str(path.resolve())}
         src = Source(files={(): path})
@@ -114,6 +115,11 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
         track = (build_lap_track(path, cfg, src) if kind == "track"
                  else build_source_track(path, cfg, path.stem, prefix=(), src=src))
         rows.append(("derived.track_length", _fmt(float(track.length)), "m"))
+    if kind == "manoeuvre":  # what `sim` refuses before its run: run length, path geometry
+        from lsd_ocp.jobs.handling import check_manoeuvre
+
+        track = check_manoeuvre(path, cfg)
+        rows.append(("derived.path_length", _fmt(float(track.length)), "m"))
     return kind, rows
 
 
