@@ -305,13 +305,14 @@ def test_sim_longer_than_the_step_limit_is_refused_before_work(tmp_path, duratio
         sim__check_times=[],
         sim__linearise_every=max(step, 1e-3),
     )
-    _rejected(
+    line = _rejected(
         tmp_path,
         ["sim", p, "-o", tmp_path / "o.h5"],
         "m.yaml",
         "sim.duration",
         f"at most {MAX_SIM_STEPS:,}",
     )
+    assert _rejected(tmp_path, ["check", p]) == line  # check refuses what sim refuses
 
 
 def test_sim_profile_end_sets_the_run_length(tmp_path):
@@ -616,3 +617,23 @@ def test_csv_reader_refuses_what_is_not_a_regular_file(tmp_path, kind):
         track_mod.read_tumftm_csv(p)
     with pytest.raises(track_mod.TrackError, match="not a regular file"):
         track_mod.read_logged_csv(p)
+
+
+@pytest.mark.parametrize(("scale", "why"), [(1000.0, "unit looks wrong"), (1e-3, "unit looks")])
+def test_sim_path_geometry_is_checked_by_check_and_sim_alike(tmp_path, scale, why):
+    rows = [r.split(",") for r in _rows()]
+    text = (
+        HEADER
+        + "\n"
+        + "\n".join(
+            f"{float(x) * scale:.6f},{float(y) * scale:.6f},{wr},{wl}" for x, y, wr, wl in rows
+        )
+    )
+    (tmp_path / "c.csv").write_text(text + "\n")
+    p = _manoeuvre(
+        tmp_path,
+        path={"type": "csv", "file": "c.csv", "closed": True, "step": 5.0},
+        sim__check_times=[],
+    )
+    line = _rejected(tmp_path, ["check", p], "m.yaml", "path.file", "c.csv", why)
+    assert _rejected(tmp_path, ["sim", p, "-o", tmp_path / "o.h5"]) == line

@@ -474,6 +474,16 @@ def _check_sim_steps(path: str | Path, man: Any, duration: float | None = None) 
     )
 
 
+def check_manoeuvre(path: str | Path, man: Any) -> Any:
+    """What ``sim`` checks before its run, shared with ``check``: the run length
+    (:func:`_check_sim_steps`) and the path's geometry, built as ``lap`` builds a track (its
+    errors located at ``path.<key>`` of the manoeuvre file).  Returns the path's track."""
+    from lsd_ocp.jobs.lap import build_source_track
+
+    _check_sim_steps(path, man)
+    return build_source_track(path, man.path, man.name, prefix=("path",))
+
+
 def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
     """``lsd-ocp sim MANOEUVRE.yaml``: the closed-loop run, its eigenvalues over time, the
     Table 6.4 comparison at ``sim.check_times``; HDF5 (group ``sim``) and PNG."""
@@ -484,8 +494,7 @@ def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
     man = load_manoeuvre(manoeuvre_path)
     out = Path(output) if output is not None else default_output(man.name, "_sim.h5", "manoeuvre")
     check_outputs(out, [out.with_suffix(".png")], inputs=[manoeuvre_path])
-    _check_sim_steps(manoeuvre_path, man)
-    track = man.path.build(man.name)
+    track = check_manoeuvre(manoeuvre_path, man)
     target, t_end, _ = _speed_target(man, track)
     duration = man.sim.duration or t_end
     _check_sim_steps(manoeuvre_path, man, duration)
