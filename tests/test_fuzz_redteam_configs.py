@@ -392,6 +392,26 @@ def test_every_tir_number_as_huge_integer(work):
         assert "huge.tir" in errors[0] and key in errors[0], errors[0]
 
 
+@pytest.mark.parametrize("key,value", [("PDX2", "-0.6"), ("PDX2", "1.5"), ("PDY2", "-1"),
+                                       ("PDY2", "0.95")])  # fmt: skip
+def test_tir_peak_friction_stays_positive_over_the_loads(work, key, value):
+    """(PDX1 + PDX2 dfz) and (PDY1 + PDY2 dfz) (4.E13, 4.E23) at 0 and 3 x FNOMIN: a PDX2 that
+    makes the friction negative there passed and gave negative grip at high load; the real
+    files (PDX2 -0.08..-0.16, PDY2 -0.18) keep it positive."""
+    from lsd_ocp.models.tir import read_tir
+
+    text = mf61_text()
+    data = read_tir(TIR)
+    c = data.coefficients
+    d1 = c["PDX1" if key == "PDX2" else "PDY1"]
+    assert min(d1 - c[key], d1 + 2 * c[key]) > 0.0  # the shipped value passes
+    v = float(value)
+    assert min(d1 - v, d1 + 2 * v) <= 0.0  # the test value does not
+    path = work / "tyres" / "mu.tir"
+    path.write_text(_replace_value(text, key, value))
+    run_bad(["check", path], work.parent, "mu.tir", key, "must stay positive")
+
+
 def test_name_in_two_sections(work):
     """A name the reader does not use may recur in another section (MASS in [UNITS] and
     [INERTIA]); one it uses (PCX1) may not, and neither may any name twice in one section."""

@@ -569,6 +569,15 @@ def _build(
         problem = _out_of_range(name, value)
         if problem:
             raise TirError(f"{at(name)}: {problem}")
+    for d1, d2 in (("PDX1", "PDX2"), ("PDY1", "PDY2")):  # 4.E13 / 4.E23 at zero camber
+        worst = min((-1.0, 2.0), key=lambda dfz: coeffs[d1] + coeffs[d2] * dfz)
+        mu = coeffs[d1] + coeffs[d2] * worst
+        if mu <= 0.0:
+            raise TirError(
+                f"{at(d2 if d2 in flat else d1)}: {d1} + {d2}*dfz (the peak friction) must stay "
+                f"positive for loads from 0 to 3*FNOMIN (dfz from -1 to 2), got {mu:g} at "
+                f"dfz = {worst:g}"
+            )
     nompres = _float(flat, "NOMPRES", at("NOMPRES"))
     inflpres = _float(flat, "INFLPRES", at("INFLPRES"))
     longvl = _float(flat, "LONGVL", at("LONGVL"))
