@@ -11,7 +11,10 @@ Rules applied before validation:
 Every file read must be sane (:func:`read_text`, :func:`read_yaml`): UTF-8 text of at most
 :data:`MAX_BYTES`, nesting at most :data:`MAX_DEPTH` levels, at most :data:`MAX_NODES` values in
 one load with every alias expanded (an alias bomb is refused from the event stream, before
-anything is built), scalar keys each given once per mapping, and a mapping at the top.
+anything is built), scalar keys each given once per mapping, no YAML 1.1 base-60 numbers
+(``1:30``), and a mapping at the top.  A referenced file that breaks a rule is reported after
+the key that names it; several unknown (or missing) keys of one mapping, or the same error in
+several elements of one list, are one line.
 
 The kind of a file (car, track, differential, ...) is told from its top-level keys
 (:func:`detect_kind`); a file of the wrong kind for a command, or a section given as the path of
