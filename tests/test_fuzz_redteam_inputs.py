@@ -637,3 +637,19 @@ def test_sim_path_geometry_is_checked_by_check_and_sim_alike(tmp_path, scale, wh
     )
     line = _rejected(tmp_path, ["check", p], "m.yaml", "path.file", "c.csv", why)
     assert _rejected(tmp_path, ["sim", p, "-o", tmp_path / "o.h5"]) == line
+
+
+@pytest.mark.parametrize("factor", [1.2, 2.0, 4.0])
+def test_transient_mesh_coarser_than_the_tightest_bend_is_refused_before_the_solve(
+    tmp_path, factor
+):
+    """The OCP mesh obeys the track grid's MAX_STEP_TURN rule; check (method: transient)
+    and lap --method transient give the same line, before any NLP is built."""
+    kmax = float(np.max(np.abs(track_mod.track_from_csv(CSV, step=5.0).kappa)))
+    t = _track_file(tmp_path)
+    data = yaml.safe_load(t.read_text())
+    data["method"] = "transient"
+    data["transient"] = {"step": round(factor * track_mod.MAX_STEP_TURN / kmax, 2)}
+    t.write_text(yaml.safe_dump(data, sort_keys=False))
+    line = _rejected(tmp_path, ["check", t], "t.yaml", "transient.step", "tightest bend")
+    assert _rejected(tmp_path, ["lap", t, "-o", tmp_path / "o.h5"]) == line

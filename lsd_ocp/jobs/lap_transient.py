@@ -247,6 +247,28 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
     return result, problem, outcome, build_time
 
 
+def check_mesh_step(path: str | Path, track: Any, st: Any, from_file: bool = True) -> None:
+    """The OCP's final mesh step may turn the heading by at most ``track.MAX_STEP_TURN`` in
+    the tightest bend, as the track grid may (a coarser mesh steps over the bend); the error
+    names ``transient.step`` of the track file.  The coarser warm-start levels are exempt."""
+    import numpy as np
+
+    from lsd_ocp.jobs.lap import _located
+    from lsd_ocp.track import MAX_STEP_TURN
+
+    h = st.mesh_step(bool(track.closed))
+    kmax = float(np.max(np.abs(track.kappa)))
+    if kmax * h <= MAX_STEP_TURN:
+        return
+    msg = (f"a mesh step of {h:g} m turns the heading by {np.degrees(kmax * h):.0f} deg in the "
+           f"tightest bend (radius {1.0 / kmax:.3g} m); at most "
+           f"{np.degrees(MAX_STEP_TURN):.0f} deg per step (a step of at most "
+           f"{MAX_STEP_TURN / kmax:.3g} m)")
+    if from_file:
+        raise _located(path, ("transient", "step"), msg)
+    raise InputError(f"{path}: transient.step: {msg}")
+
+
 def run_transient(
     path: str | Path,
     *,
@@ -307,6 +329,7 @@ def run_transient(
     check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in ("map", "traces", "wear")],
                   inputs=[path, diff_file])
     track = build_lap_track(path, cfg)
+    check_mesh_step(path, track, st, settings is None)
     try:
         result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
                                                       friction=cfg.friction, progress=progress)
