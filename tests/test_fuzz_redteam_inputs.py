@@ -653,3 +653,16 @@ def test_transient_mesh_coarser_than_the_tightest_bend_is_refused_before_the_sol
     t.write_text(yaml.safe_dump(data, sort_keys=False))
     line = _rejected(tmp_path, ["check", t], "t.yaml", "transient.step", "tightest bend")
     assert _rejected(tmp_path, ["lap", t, "-o", tmp_path / "o.h5"]) == line
+
+
+@pytest.mark.parametrize(("every", "step"), [(1e-3, 0.01), (0.005, 0.01), (1e-3, 0.05)])
+def test_sim_linearised_more_often_than_it_steps_is_one_line(tmp_path, every, step):
+    p = _manoeuvre(tmp_path, sim__linearise_every=every, sim__step=step)
+    line = _rejected(
+        tmp_path,
+        ["sim", p, "-o", tmp_path / "o.h5"],
+        "m.yaml",
+        "sim.linearise_every",
+        "shorter than sim.step",
+    )
+    assert _rejected(tmp_path, ["check", p]) == line

@@ -450,6 +450,12 @@ def _check_sim_steps(path: str | Path, man: Any, duration: float | None = None) 
     (``duration``, known once the lap is solved); the error names the key that sets it.
     """
     step = man.sim.step
+    if man.sim.linearise_every < step * (1.0 - 1e-9):
+        raise InputError(
+            f"{_key_where(path, ('sim', 'linearise_every'))}: sim.linearise_every: "
+            f"{man.sim.linearise_every:g} s is shorter than sim.step {step:g} s (the model is "
+            "linearised at driver steps: at least one step apart)"
+        )
     if man.sim.duration is not None:
         duration, key, why = man.sim.duration, ("sim", "duration"), ""
     elif man.speed.kind == "time" and man.speed.time:
