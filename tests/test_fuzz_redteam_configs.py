@@ -176,6 +176,18 @@ def test_several_unknown_keys_of_one_mapping_are_one_line(work):
         assert "3 unknown keys" in line
 
 
+@pytest.mark.parametrize("key", ["1", "true", "~", "1.5", "2020-01-01"])
+def test_keys_that_yaml_reads_as_other_types(work, key):
+    """A key YAML reads as a number, boolean, null or date, in every mapping of the car (was
+    'vehicle[1]: Keys should be strings', as if a list element were wrong)."""
+    car = yaml.safe_load(CAR.read_text())
+    maps = [(), *[p[:-1] for p, _ in _leaves(car) if len(p) > 1 and isinstance(p[-1], str)]]
+    for prefix in dict.fromkeys(maps):
+        target = _write(work / "key_car.yaml", _set(car, (*prefix, "@RAW@"), 3) if prefix else
+                        {**car, "@RAW@": 3}, key)  # fmt: skip
+        run_bad(["check", target], work.parent, target.name, f"the key '{key}'")
+
+
 def _diff_types():
     out = {}
     for p in sorted((CONFIGS / "diffs").glob("*.yaml")):

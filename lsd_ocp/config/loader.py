@@ -316,7 +316,12 @@ class _Converter:
                         f"{where}: {_key_str(prefix)}: merge keys (<<) are not supported; "
                         "write the keys out"
                     )
-                key = self.scalar(key_node)
+                key = self.scalar(key_node, prefix)
+                if not isinstance(key, str):  # 1:, true:, ~:, 2020-01-01: are not names
+                    raise ConfigError(
+                        f"{where}: {_key_str(prefix)}: the key {key_node.value!r} is read as "
+                        f"{type(key).__name__} {key!r}; keys are names (quote it if it is one)"
+                    )
                 if key in first:
                     raise ConfigError(
                         f"{where}: {_key_str((*prefix, key))}: duplicate key (lines "
