@@ -430,15 +430,15 @@ def _set(text: str, key: str, value: str) -> str:
 
 # key -> bad values (each one rule of models/tir.py RANGES, or a non-finite number)
 TIR_MUTATIONS = {
-    "FNOMIN": ["0", "-4000", "nan", "inf", "1e30", "1e999"],
-    "UNLOADED_RADIUS": ["0", "-0.3", "300"],
+    "FNOMIN": ["0", "-4000", "nan", "inf", "1e30", "1e999", "1e-9", "99"],
+    "UNLOADED_RADIUS": ["0", "-0.3", "300", "0.001"],
     "PDX1": ["0", "-1.1", "1e30"],
     "PDY1": ["0", "-0.9", "nan"],
     "PKX1": ["0", "-20"],
     "PCX1": ["0"],
     "PCY1": ["0", "-1.3"],
     "PKY1": ["0", "1e30"],
-    "PKY2": ["0"],
+    "PKY2": ["0", "1e-9", "-0.001"],
     "LMUX": ["0", "-1", "1000", "1e30"],
     "LMUY": ["0", "-1", "1000", "inf"],
     "LFZO": ["0"],

@@ -132,15 +132,16 @@ _WHY = {
 #: name -> (lowest, highest, lowest excluded, sign free (the range is of the magnitude), why).
 #: Every other force coefficient must stay within +-COEFFICIENT_LIMIT.
 RANGES: Mapping[str, tuple[float, float, bool, bool, str]] = MappingProxyType({
-    "FNOMIN": (0.0, 1e6, True, False, "nominal load, N"),
-    "UNLOADED_RADIUS": (0.0, 5.0, True, False, "free tyre radius, m"),
+    "FNOMIN": (100.0, 1e6, False, False, "nominal load, N (as the simplified model's Fz0)"),
+    "UNLOADED_RADIUS": (0.05, 5.0, False, False, "free tyre radius, m"),
     "PCX1": (0.0, 10.0, True, False, "longitudinal shape factor; Bx divides by it"),
     "PDX1": (0.0, 10.0, True, False, "longitudinal friction at FNOMIN"),
     "PKX1": (0.0, 1000.0, True, False, "longitudinal slip stiffness Kx/Fz at FNOMIN"),
     "PCY1": (0.0, 10.0, True, False, "lateral shape factor; By divides by it"),
     "PDY1": (0.0, 10.0, True, False, "lateral friction at FNOMIN"),
     "PKY1": (0.0, 1000.0, True, True, "cornering stiffness Ky/FNOMIN (either sign)"),
-    "PKY2": (0.0, 1000.0, True, True, "load of the Ky maximum / FNOMIN; Kya divides by it"),
+    "PKY2": (0.01, 1000.0, False, True,
+               "load of the Ky maximum / FNOMIN; Kya divides by it"),
     "LFZO": (0.0, 100.0, True, False, "nominal-load scale"),
     "LCX": (0.0, 100.0, True, False, "shape-factor scale"),
     "LCY": (0.0, 100.0, True, False, "shape-factor scale"),
