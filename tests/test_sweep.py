@@ -283,3 +283,27 @@ def test_shipped_small_example_validates():
     sweep = load_sweep(ROOT / "configs" / "sweeps" / "small_example.yaml")
     assert sweep.shape == (3, 2)
     assert np.all(np.array(sweep.spec.parameters["differential.friction_faces"]) % 2 == 0)
+
+
+@pytest.mark.parametrize(("file", "key", "value"), [
+    ("rwd_touring_car.yaml", "  mass:", "1.0e30"),
+    ("rwd_touring_car.yaml", "  cg_height:", ".nan"),
+    ("diffs/plate.yaml", "ramp_angle_coast_deg:", "-5"),
+    ("diffs/plate.yaml", "friction_faces:", "true"),
+])
+def test_bad_base_car_is_reported_in_its_own_file(tmp_path, file, key, value):
+    """A bad value in the sweep's base car (or a file it embeds) names that file, its line and
+    the key, as ``lsd-ocp check`` on the car does, not only the sweep file's ``base:``."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[1] / "configs"
+    shutil.copytree(root, tmp_path / "configs")
+    target = tmp_path / "configs" / file
+    lines = target.read_text().splitlines()
+    n = next(i for i, s in enumerate(lines) if s.startswith(key))
+    lines[n] = f"{key} {value}"
+    target.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ConfigError) as err:
+        load_sweep(tmp_path / "configs" / "sweeps" / "small_example.yaml")
+    (msg,) = err.value.messages
+    assert f"{Path(file).name}:{n + 1}: " in msg and key.strip(" :") in msg, msg

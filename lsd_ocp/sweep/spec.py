@@ -496,6 +496,8 @@ def load_sweep(path: str | Path, *, check_points: int = 2000) -> Sweep:
                     out.append(_relocate(m, values, prefix, where, section, kp, sweep_file))
         return out
 
+    if spec.base is not None:  # the base car alone first: its errors name its own file and line
+        validate(copy.deepcopy(spec.base), CarConfig, _sub_source(src, ("base",)))
     errors = check({}, "set", None)
     if errors:
         raise ConfigError(errors)
@@ -561,6 +563,15 @@ def _check_geometries(sweep: Sweep, car: dict[str, Any], track: dict[str, Any], 
         except Exception:  # the point's own run reports anything else
             continue
     return []
+
+
+def _sub_source(src: Source, key: tuple[str, ...]) -> Source:
+    """The files and lines of the subtree ``key`` of a loaded file, keyed from that subtree."""
+    n = len(key)
+    files = {k[n:]: f for k, f in src.files.items() if k[:n] == key}
+    files.setdefault((), src.locate(key)[0])
+    lines = {k[n:]: v for k, v in src.lines.items() if k[:n] == key}
+    return Source(files=files, lines=lines)
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
