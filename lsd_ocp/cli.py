@@ -422,6 +422,11 @@ def gg(
     if phases:
         from lsd_ocp.jobs.handling import run_phases
 
+        for name, value in (("--diff", diff), ("--grid", grid)):
+            if value is not None:  # the setups are the CONFIGS; the phase points are fixed
+                raise InputError(f"{name} does not go with --phases: give each setup as a car "
+                                 "file, or as a differential file after its car")
+
         result = run_phases(list(configs), speeds=sp, output=output)
         click.echo(result.text)
         for path in result.files:
@@ -526,8 +531,6 @@ def lap(
     if diff is not None and _path_problem(diff):
         raise InputError(f"--diff: expected open, locked, optimal or a differential file, got "
                          f"{diff!r}")
-    if friction is not None and not (0.0 < friction <= 2.0):
-        raise InputError(f"--friction: expected a scale in (0, 2], got {friction:g}")
     if diff is not None and str(diff) == "optimal":  # T_lock is a control: only the OCP has it
         if method == "qss":
             raise InputError("--diff optimal needs --method transient (the locking torque is a "
@@ -536,11 +539,7 @@ def lap(
         method = "transient"
     method = method or job.track_method(track)
     if method == "transient":
-        try:
-            from lsd_ocp.jobs.lap_transient import run_transient
-        except ImportError:
-            raise InputError("--method transient is not available in this build of lsd-ocp "
-                             "(the transient OCP has not landed yet)") from None
+        from lsd_ocp.jobs.lap_transient import run_transient
 
         result = run_transient(
             track,

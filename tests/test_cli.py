@@ -118,3 +118,18 @@ def test_fit_verify_failures_are_reported():
     assert verify_failures(bad) == ["passive"]
     gg = {"passive": float("nan"), "open": 1.0, "locked": 2.0}
     assert verify_failures(gg) == ["passive"]
+
+
+@pytest.mark.parametrize("extra", [["--diff", "configs/diffs/open.yaml"], ["--grid", "0.2"]])
+def test_phases_rejects_diff_and_grid(tmp_path, monkeypatch, extra):
+    """``gg --phases`` compares the setups given as CONFIGS at fixed phase points, so --diff and
+    --grid, which it would ignore, are one usage line with exit 2 and nothing written."""
+    monkeypatch.chdir(tmp_path)
+    extra = [str(ROOT / e) if e.endswith(".yaml") else e for e in extra]
+    res = CliRunner().invoke(main, ["gg", str(CONFIGS / "rwd_touring_car.yaml"),
+                                    str(CONFIGS / "diffs" / "plate_setup_a.yaml"),
+                                    "--phases", *extra])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and extra[0] in lines[0] and "--phases" in lines[0]
+    assert not any(tmp_path.iterdir())

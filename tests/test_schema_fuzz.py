@@ -266,7 +266,6 @@ ACCEPTED: dict[Target, tuple[float, ...]] = {
     ("Aero", "downforce_balance_front"): (0,),
     ("Limits", "drive_split_rear"): (0,),
     ("Limits", "brake_split_rear"): (0,),
-    ("SolverSettings", "retries"): (0,),
     ("PhasePoint", "ax_fraction"): (0, -1),
     ("PhasePoint", "ax"): (0, -1),
     ("Weights", "ws_min"): (0,),

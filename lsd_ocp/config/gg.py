@@ -20,9 +20,6 @@ class SolverSettings(StrictModel):
         1e-7, description="convergence tolerance [-] (1e-7: fewest iterations, same areas)"
     )
     max_iter: BoundedInt(1, 100_000) = Field(300, description="iteration limit per point")
-    retries: BoundedInt(0, 100) = Field(
-        2, description="retries of a failed point from converged neighbours"
-    )
 
 
 class GGSettings(StrictModel):

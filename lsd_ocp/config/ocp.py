@@ -21,9 +21,6 @@ from lsd_ocp.config._base import Bounded, BoundedInt, StrictModel
 #: (docs/ocp.md: 90-degree bend at 0.5 m and Brands Hatch at 3 m).
 AUTO_MESH_LEVELS = {False: (8.0, 4.0, 2.0), True: (24.0, 12.0, 6.0)}
 
-#: Differential modes of the transient problem.
-DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
-
 
 #: ``mesh_sequence``: a list of mesh steps [m] or ``"auto"``, chosen by the value's type so that
 #: a bad list element gives one error (not one per union member).  The tags contain "[", which

@@ -46,7 +46,6 @@ __all__ = [
     "SegmentSpec",
     "SegmentsSource",
     "TrackSource",
-    "build_track",
 ]
 
 
@@ -277,9 +276,3 @@ class LoggedSource(_Widths):
 #: The ``source:`` section of a track file (discriminated on ``type``).
 TrackSource = Annotated[CsvSource | SegmentsSource | LoggedSource, Field(discriminator="type")]
 
-
-def build_track(
-    source: CsvSource | SegmentsSource | LoggedSource, name: str | None = None
-) -> Track:
-    """Build the :class:`~lsd_ocp.track.Track` described by a validated source section."""
-    return source.build(name)
