@@ -15,7 +15,6 @@ removed or of the wrong shape or type, ``config_yaml`` corrupt or missing, no lo
 
 from __future__ import annotations
 
-import hashlib
 import math
 import re
 import shutil
@@ -27,7 +26,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
-from conftest import ROOT
+from conftest import ROOT, one_error, tree_hashes
 
 from lsd_ocp import results
 from lsd_ocp.cli import main
@@ -46,24 +45,6 @@ HEADER = "# x_m,y_m,w_tr_right_m,w_tr_left_m"
 # ---------------------------------------------------------------------------------------------
 def _invoke(*args) -> typing.Any:
     return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def _files(d: Path) -> dict[str, str]:
-    return {str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(d.rglob("*")) if p.is_file()}
-
-
-def _one_error(res, *needles: str) -> str:
-    """The single error line of a run that must have failed with exit 2."""
-    assert res.exit_code == 2, res.output
-    assert isinstance(res.exception, SystemExit), res.exception
-    assert "Traceback" not in res.output
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("error: ")
-    for n in needles:  # a|b: either
-        assert any(part in lines[0] for part in n.split("|")), (n, lines[0])
-    return lines[0]
 
 
 def _copy_track(name: str, d: Path) -> dict[str, Path]:
@@ -147,15 +128,15 @@ def test_bad_csv_tracks_rejected_by_check_and_lap_alike(tmp_path, name, case, mu
         csv.write_bytes(raw if isinstance(raw, bytes) else raw.encode())
     else:
         _write_rows(csv, mutate(_rows(csv)))
-    before = _files(tmp_path)
+    before = tree_hashes(tmp_path)
     key = "source.closed" if expected == "closed: true" else "source.file"
-    line = _one_error(_invoke("check", paths["track"]), f"sources/{name}.yaml", key, expected,
+    line = one_error(_invoke("check", paths["track"]), f"sources/{name}.yaml", key, expected,
                       csv.name)
     out = tmp_path / "out"
     if name == CSV_TRACKS[0]:  # lap on one circuit per case (the YAML parse is the cost)
         lap = _invoke("lap", paths["track"], "-o", out / "lap.h5")
-        assert _one_error(lap) == line  # the same function builds the geometry
-    assert _files(tmp_path) == before  # nothing written, the inputs unchanged
+        assert one_error(lap) == line  # the same function builds the geometry
+    assert tree_hashes(tmp_path) == before  # nothing written, the inputs unchanged
     assert not out.exists()
 
 
@@ -175,11 +156,11 @@ _SHIPPED = sorted(p.stem for p in TRACKS.glob("*.yaml"))
 def test_empty_qss_speeds_is_an_error(tmp_path, name):
     paths = _copy_track(name, tmp_path / "t")
     _set_key(paths["track"], "qss.speeds", [])
-    before = _files(tmp_path)
-    line = _one_error(_invoke("check", paths["track"]), f"{name}.yaml", "qss.speeds", "empty")
+    before = tree_hashes(tmp_path)
+    line = one_error(_invoke("check", paths["track"]), f"{name}.yaml", "qss.speeds", "empty")
     assert "sources/" not in line  # the key lives in the track file itself
-    assert _one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
-    assert _files(tmp_path) == before
+    assert one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
+    assert tree_hashes(tmp_path) == before
 
 
 @pytest.mark.parametrize("name", _SHIPPED)
@@ -207,10 +188,10 @@ def _segment_case(tmp_path, name, key, value):
 def test_yaml_source_geometry_errors_name_the_source_file_and_key(tmp_path, name, key, value,
                                                                   named, expected):
     paths = _segment_case(tmp_path, name, key, value)
-    before = _files(tmp_path)
-    line = _one_error(_invoke("check", paths["track"]), f"sources/{name}.yaml", named, expected)
-    assert _one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
-    assert _files(tmp_path) == before
+    before = tree_hashes(tmp_path)
+    line = one_error(_invoke("check", paths["track"]), f"sources/{name}.yaml", named, expected)
+    assert one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
+    assert tree_hashes(tmp_path) == before
 
 
 @pytest.mark.parametrize(("case", "expected"), [
@@ -240,11 +221,11 @@ def test_bad_logged_tracks(tmp_path, case, expected):
         log.write_bytes(b"\xff\xfe\x00\x81" * 50)
     else:
         log.write_text("\n".join([*comments, header, *rows]) + "\n")
-    before = _files(tmp_path)
-    line = _one_error(_invoke("check", paths["track"]), "sources/logged_example.yaml",
+    before = tree_hashes(tmp_path)
+    line = one_error(_invoke("check", paths["track"]), "sources/logged_example.yaml",
                       "source.file", expected, log.name)
-    assert _one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
-    assert _files(tmp_path) == before
+    assert one_error(_invoke("lap", paths["track"], "-o", tmp_path / "o" / "x.h5")) == line
+    assert tree_hashes(tmp_path) == before
 
 
 def test_mm_csv_is_caught_before_any_solve_and_limits_are_plausible():
@@ -382,10 +363,10 @@ def test_fit_passive_on_an_unfittable_source(tmp_path, case, kind, damage, named
     src = (_gg_source if kind == "gg" else _lap_source)(tmp_path / f"{case}.h5")
     with h5py.File(src, "r+") as h5:
         damage(h5)
-    before = _files(tmp_path)
+    before = tree_hashes(tmp_path)
     out = tmp_path / "out"
-    _one_error(_invoke("fit-passive", src, "-o", out / "fit.yaml"), src.name, named)
-    assert _files(tmp_path) == before and not out.exists()
+    one_error(_invoke("fit-passive", src, "-o", out / "fit.yaml"), src.name, named)
+    assert tree_hashes(tmp_path) == before and not out.exists()
 
 
 @pytest.mark.parametrize(("case", "content"), [
@@ -394,7 +375,7 @@ def test_fit_passive_on_an_unfittable_source(tmp_path, case, kind, damage, named
 def test_fit_passive_on_a_file_that_is_not_hdf5(tmp_path, case, content):
     src = tmp_path / f"{case}.h5"
     src.write_bytes(content)
-    _one_error(_invoke("fit-passive", src, "-o", tmp_path / "o" / "fit.yaml"), src.name,
+    one_error(_invoke("fit-passive", src, "-o", tmp_path / "o" / "fit.yaml"), src.name,
                "not an lsd-ocp result file")
     assert not (tmp_path / "o").exists()
 
@@ -421,10 +402,10 @@ def test_open_differential_gg_result_has_no_locking_torque(tmp_path):
     cfg.write_text(yaml.safe_dump(car))
     job = gg_job.run([cfg], speeds=[30.0], output=tmp_path / "open.h5")
     assert job.n_failed == 0
-    before = _files(tmp_path)
-    _one_error(_invoke("fit-passive", job.files[0], "-o", tmp_path / "o" / "fit.yaml"),
+    before = tree_hashes(tmp_path)
+    one_error(_invoke("fit-passive", job.files[0], "-o", tmp_path / "o" / "fit.yaml"),
                "open.h5", "no locking torque", "'open'")
-    assert _files(tmp_path) == before
+    assert tree_hashes(tmp_path) == before
 
 
 def test_fit_keeps_the_ramp_gradient_above_the_preload_gradient():
@@ -479,7 +460,7 @@ def test_diff_optimal_implies_the_transient_method(monkeypatch, tmp_path):
 def test_diff_optimal_with_method_qss_is_one_line(tmp_path):
     res = _invoke("lap", TRACKS / "bend_90.yaml", "--method", "qss", "--diff", "optimal",
                   "-o", tmp_path / "x.h5")
-    _one_error(res, "--diff optimal", "--method transient")
+    one_error(res, "--diff optimal", "--method transient")
     assert not list(tmp_path.iterdir())
 
 

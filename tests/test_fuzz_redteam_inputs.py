@@ -25,7 +25,6 @@ Classes:
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import typing
@@ -35,7 +34,7 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
-from conftest import ROOT
+from conftest import ROOT, one_error, tree_hashes
 
 from lsd_ocp import track as track_mod
 from lsd_ocp.cli import main
@@ -56,31 +55,10 @@ def _invoke(*args) -> typing.Any:
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-def _files(d: Path) -> dict[str, str]:
-    return {
-        str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest()
-        for p in sorted(d.rglob("*"))
-        if p.is_file()
-    }
-
-
-def _one_error(res, *needles: str) -> str:
-    """The single error line of a run that must have failed with exit 2."""
-    assert res.exit_code == 2, res.output
-    assert isinstance(res.exception, SystemExit), res.exception
-    assert "Traceback" not in res.output
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, res.stderr
-    assert lines[0].startswith("error: ")
-    for n in needles:
-        assert n in lines[0], (n, lines[0])
-    return lines[0]
-
-
 def _rejected(d: Path, args, *needles: str) -> str:
-    before = _files(d)
-    line = _one_error(_invoke(*args), *needles)
-    assert _files(d) == before
+    before = tree_hashes(d)
+    line = one_error(_invoke(*args), *needles)
+    assert tree_hashes(d) == before
     return line
 
 
