@@ -418,7 +418,6 @@ def gg(
     """QSS GG-V envelopes of one or more cars (thesis Chapter 5), solved by IPOPT."""
     from lsd_ocp.jobs import gg as job
 
-    sp = speeds  # validated by SpeedList
     if phases:
         from lsd_ocp.jobs.handling import run_phases
 
@@ -427,20 +426,19 @@ def gg(
                 raise InputError(f"{name} does not go with --phases: give each setup as a car "
                                  "file, or as a differential file after its car")
 
-        result = run_phases(list(configs), speeds=sp, output=output)
+        result = run_phases(list(configs), speeds=speeds, output=output)
         click.echo(result.text)
         for path in result.files:
             click.echo(f"wrote {path}")
         return
     if grid is not None:
-        from lsd_ocp.jobs.handling import check_grid_step, run_grid
+        from lsd_ocp.jobs.handling import run_grid
 
-        check_grid_step(grid)
         jobs = run_grid(
             list(configs),
             step=grid,
             diff=diff,
-            speeds=sp,
+            speeds=speeds,
             output=output,
             progress_factory=_progress_factory,
         )
@@ -455,7 +453,7 @@ def gg(
             raise SolverError(f"{failed} GG point(s) did not converge; they are flagged")
         return
     result = job.run(
-        list(configs), diff=diff, speeds=sp, output=output, progress_factory=_progress_factory
+        list(configs), diff=diff, speeds=speeds, output=output, progress_factory=_progress_factory
     )
     for res in result.results:
         _gg_table(res)

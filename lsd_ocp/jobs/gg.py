@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
 
 from lsd_ocp import plots, results
-from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import (
     LoadedCar,
     build_models,
@@ -34,23 +32,6 @@ class GGJob:
     @property
     def n_failed(self) -> int:
         return sum(r.n_failed for r in self.results)
-
-
-def parse_speeds(text: str | None) -> list[float] | None:
-    """``"20,30,40"`` -> [20.0, 30.0, 40.0]; raises InputError on bad values."""
-    if text is None:
-        return None
-    try:
-        speeds = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(
-            f"--speeds: expected comma-separated numbers in m/s, got {text!r}"
-        ) from None
-    if not speeds or any(not np.isfinite(v) or v <= 0 for v in speeds):
-        raise InputError(f"--speeds: expected positive speeds in m/s, got {text!r}")
-    if any(b <= a for a, b in pairwise(speeds)):
-        raise InputError(f"--speeds: expected strictly increasing speeds, got {text!r}")
-    return speeds
 
 
 def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> GGResult:
