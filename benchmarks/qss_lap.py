@@ -9,8 +9,9 @@ import time
 
 from _util import ROOT, peak_rss_mib
 
+from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.jobs.common import build_models
-from lsd_ocp.jobs.lap import default_map_speeds, load_lap_config
+from lsd_ocp.jobs.lap import default_map_speeds
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.lap import qss_lap
 

@@ -87,7 +87,7 @@ def main() -> None:
     import casadi as ca
 
     from lsd_ocp.config.ocp import TransientSettings
-    from lsd_ocp.jobs.lap import load_lap_config
+    from lsd_ocp.config.track_file import load_lap_config
     from lsd_ocp.jobs.lap_transient import _models
     from lsd_ocp.ocp.guess import guess_from_profile, qss_profile
     from lsd_ocp.ocp.problem import build_problem, mesh

@@ -535,7 +535,9 @@ def lap(
                              "control of the transient OCP); the QSS optimum is the active "
                              "differential (--diff configs/diffs/active.yaml)")
         method = "transient"
-    method = method or job.track_method(track)
+    from lsd_ocp.config.track_file import track_method
+
+    method = method or track_method(track)
     if method == "transient":
         from lsd_ocp.jobs.lap_transient import run_transient
 

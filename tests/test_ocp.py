@@ -17,8 +17,8 @@ from scipy.integrate import solve_ivp
 
 from lsd_ocp import results
 from lsd_ocp.config.ocp import IpoptSettings, TransientSettings
+from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.errors import SolverError
-from lsd_ocp.jobs.lap import load_lap_config
 from lsd_ocp.jobs.lap_transient import _models, run_transient, solve_transient
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.ocp.collocation import collocation

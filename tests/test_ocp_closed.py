@@ -14,7 +14,7 @@ import pytest
 from conftest import ROOT
 
 from lsd_ocp.config.ocp import TransientSettings
-from lsd_ocp.jobs.lap import load_lap_config
+from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.jobs.lap_transient import solve_transient
 from lsd_ocp.ocp.guess import car_ggv_map
 from lsd_ocp.qss.lap import cornering_limit

@@ -13,7 +13,7 @@ import pytest
 from conftest import ROOT
 
 from lsd_ocp.config.ocp import TransientSettings
-from lsd_ocp.jobs.lap import load_lap_config
+from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.jobs.lap_transient import _models, _solve
 from lsd_ocp.ocp.guess import guess_from_profile, simple_profile
 from lsd_ocp.ocp.problem import build_problem, mesh

@@ -110,7 +110,7 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
     if kind == "car":
         rows.extend(_car_derived(cfg))
     if kind in ("track", "track source"):  # the geometry, built exactly as `lap` builds it
-        from lsd_ocp.jobs.lap import build_lap_track, build_source_track
+        from lsd_ocp.config.track_file import build_lap_track, build_source_track
 
         track = (build_lap_track(path, cfg, src) if kind == "track"
                  else build_source_track(path, cfg, path.stem, prefix=(), src=src))

@@ -1,8 +1,6 @@
 """``lsd-ocp lap``: lap times on a track file (QSS method of thesis Sec 5.3).
 
-:func:`build_lap_track` is the one place a track file's geometry is built (``lap`` with either
-method and ``check`` call it), so whatever ``lap`` rejects, ``check`` rejects too; its errors
-name the YAML file and the key of the track source (``source.file``, ``source.closed``, ...).
+The track file is loaded and its geometry built by :mod:`lsd_ocp.config.track_file`.
 
 Where the QSS lap's speed leaves the GG-V map's speed range (slow hairpins below the lowest
 map speed, typically), the nearest envelope is used and the job warns (``LapJob.warnings``);
@@ -19,13 +17,12 @@ from typing import Any
 import numpy as np
 
 from lsd_ocp import plots, results
-from lsd_ocp.config.loader import Source, dump_resolved, load_data, validate
+from lsd_ocp.config.track_file import build_lap_track, load_lap_config
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, default_output
 from lsd_ocp.jobs.gg import to_result_file
 from lsd_ocp.qss.gg import GGResult, GGSolver
 from lsd_ocp.qss.lap import QSSLap, qss_lap
-from lsd_ocp.track import Track, TrackError, _where
 
 
 @dataclass
@@ -40,103 +37,6 @@ class LapJob:
     map_time: float = 0.0
     lap_time_wall: float = 0.0
     warnings: list[str] = field(default_factory=list)
-
-
-def load_lap_config(
-    path: str | Path,
-    *,
-    diff: str | Path | None = None,
-    friction: float | None = None,
-    method: str | None = None,
-):
-    """The validated track file (with command-line overrides) and its resolved YAML text."""
-    from lsd_ocp.config.lap import LapConfig
-
-    data, src = load_data(path)
-    _SOURCES[str(Path(path).resolve())] = src  # where each key is, for geometry errors
-    if isinstance(data, dict):
-        if diff is not None:
-            ddata = {"type": str(diff)} if str(diff) in ("open", "locked") else load_data(diff)[0]
-            from lsd_ocp.config.loader import expect_kind
-
-            expect_kind(ddata, diff, "differential", "--diff")
-            vehicle = data.get("vehicle")
-            if isinstance(vehicle, dict):
-                data["vehicle"] = {**vehicle, "differential": ddata}
-                src.files[("vehicle", "differential")] = Path(diff).resolve()
-        if friction is not None:
-            data["friction"] = friction
-        if method is not None:
-            data["method"] = method
-    return validate(data, LapConfig, src), dump_resolved(data)
-
-
-#: Default key of a track source's data, by source type (its file or its segment list).
-_DATA_KEY = {"csv": "file", "logged": "file", "segments": "segments"}
-
-
-#: Key locations of the track files loaded by :func:`load_lap_config` (resolved path -> Source).
-_SOURCES: dict[str, Source] = {}
-
-
-def _located(
-    path: str | Path, key: tuple[str, ...], message: str, src: Source | None = None
-) -> InputError:
-    """An error ``file:line: key.path: message`` for a key of the track file ``path``."""
-    try:
-        src = src or _SOURCES.get(str(Path(path).resolve())) or load_data(path)[1]
-        f, line = src.locate(key)
-    except Exception:  # the file loaded a moment ago; fall back to naming it
-        f, line = Path(path), None
-    where = f"{_where(Path(f))}{f':{line}' if line else ''}"
-    return InputError(f"{where}: {'.'.join(key)}: {message}")
-
-
-def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Track:
-    """The track of a validated track file ``cfg`` (read from ``path``), as ``lap`` drives it.
-
-    Also checks the lap settings that need the file: an empty ``qss.speeds`` is an error (it
-    would silently become the default speeds).
-
-    Raises
-    ------
-    InputError
-        Naming the YAML file holding the key (the track file or its source file) and the key.
-    """
-    speeds = cfg.qss.speeds
-    if speeds is not None and len(speeds) == 0:
-        raise _located(
-            path, ("qss", "speeds"),
-            "expected a list of increasing speeds in m/s for the GG-V map, got an empty list "
-            "(leave the key out for the default speeds)", src,
-        )
-    return build_source_track(path, cfg.source, cfg.name, src=src)
-
-
-def build_source_track(
-    path: str | Path,
-    source: Any,
-    name: str,
-    prefix: tuple[str, ...] = ("source",),
-    src: Source | None = None,
-) -> Track:
-    """``source.build(name)``, its errors located at ``prefix + (key,)`` of the file ``path``."""
-    try:
-        return source.build(name)
-    except TrackError as exc:
-        key = exc.key or _DATA_KEY.get(source.type, "file")
-        if key in ("width_left", "width_right") and getattr(source, "width", None):
-            key = "width"
-        msg = str(exc)
-        if msg.startswith(f"{name}: "):  # the track name: the file says it better
-            msg = msg[len(name) + 2 :]
-        raise _located(path, (*prefix, key), msg, src) from None
-
-
-def track_method(path: str | Path) -> str:
-    """The method a track file asks for (``qss`` or ``transient``)."""
-    cfg, _ = load_lap_config(path)
-    return cfg.method
 
 
 def default_map_speeds(car) -> list[float]:
