@@ -459,6 +459,23 @@ def read(path: str | Path) -> ResultFile:
     return out
 
 
+def read_checked(path: str | Path) -> ResultFile:
+    """:func:`read` for a file a user names: a missing file, a directory or a file that is not
+    an lsd-ocp HDF5 result is one :class:`~lsd_ocp.errors.InputError` line naming it."""
+    path = Path(path)
+    if not path.is_file():
+        why = ("is a directory, not a result file" if path.is_dir() else
+               "is not a regular file (a FIFO or a device?)" if path.exists() else
+               "file not found")
+        raise InputError(f"{path}: {why}")
+    try:
+        return read(path)
+    except InputError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InputError(f"{path}: not an lsd-ocp result file (HDF5): {exc}") from None
+
+
 def _from_attr(value: Any) -> Any:
     if isinstance(value, bytes):
         return value.decode()

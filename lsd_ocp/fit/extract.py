@@ -211,17 +211,7 @@ def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
         few points.
     """
     path = Path(path)
-    if not path.is_file():
-        why = ("is a directory, not a result file" if path.is_dir() else
-               "is not a regular file (a FIFO or a device?)" if path.exists() else
-               "file not found")
-        raise InputError(f"{path}: {why}")
-    try:
-        rf = results.read(path)
-    except InputError:
-        raise
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise InputError(f"{path}: not an lsd-ocp result file (HDF5): {exc}") from None
+    rf = results.read_checked(path)
     if rf.kind == "gg":
         cloud = _from_gg(rf, path)
     elif rf.kind == "lap":
