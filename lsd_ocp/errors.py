@@ -27,7 +27,15 @@ class InputError(LsdOcpError):
 
 
 class SolverError(LsdOcpError):
-    """A solver did not converge where a converged answer is required."""
+    """A solver did not converge where a converged answer is required.
+
+    ``result`` is the unconverged result (an API result object, flagged ``converged =
+    False``) when there is one, so that a caller can still inspect or write it.
+    """
+
+    def __init__(self, message: str, result: object = None):
+        super().__init__(message)
+        self.result = result
 
 
 class LsdOcpWarning(UserWarning):
