@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import casadi as _ca
 
-__version__ = "0.1.0"
+from lsd_ocp._version import __version__ as __version__
 
 # CasADi >= 3.8 warns (FutureWarning) the first time a numpy function is called on a casadi
 # value unless the interop mode is chosen explicitly.  The models only use ``ca.`` operations;

@@ -639,7 +639,7 @@ def sweep_metrics() -> list[tuple[str, str]]:
     """(``metric.type``, summary) of every metric a sweep file accepts, read off its schema."""
     import typing
 
-    from lsd_ocp.sweep.spec import Metric
+    from lsd_ocp.config.sweep import Metric
 
     (union, *_) = typing.get_args(Metric)
     out = []

@@ -29,7 +29,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from lsd_ocp import __version__
+from lsd_ocp._version import __version__
 from lsd_ocp.errors import InputError, LsdOcpError
 
 

@@ -483,7 +483,7 @@ def test_qss_lap_warns_once_when_it_leaves_the_map_speed_range(tmp_path):
 def test_sweep_help_names_every_metric():
     from pydantic import TypeAdapter
 
-    from lsd_ocp.sweep.spec import Metric
+    from lsd_ocp.config.sweep import Metric
 
     schema = TypeAdapter(Metric).json_schema()
     names = set(schema["discriminator"]["mapping"])

@@ -324,8 +324,8 @@ def test_mf61_file_loads_and_gives_its_forces(work):
     the sine's maximum 1, plus the small vertical shift S_Vx / Fz), Kx/Fz near PKX1 * LKX."""
     import warnings
 
+    from lsd_ocp.config.tir import TirWarning, read_tir
     from lsd_ocp.config.tyre import MFTyreConfig
-    from lsd_ocp.models.tir import TirWarning, read_tir
     from lsd_ocp.models.tyre import peak_values
 
     peaks = {}
@@ -410,7 +410,7 @@ def test_tir_peak_friction_stays_positive_over_the_loads(work, key, value):
     """(PDX1 + PDX2 dfz) and (PDY1 + PDY2 dfz) (4.E13, 4.E23) at 0 and 3 x FNOMIN: a PDX2 that
     makes the friction negative there passed and gave negative grip at high load; the real
     files (PDX2 -0.08..-0.16, PDY2 -0.18) keep it positive."""
-    from lsd_ocp.models.tir import read_tir
+    from lsd_ocp.config.tir import read_tir
 
     text = mf61_text()
     data = read_tir(TIR)

@@ -18,7 +18,7 @@ Classes:
 * ``sim`` run length: more than ``jobs.handling.MAX_SIM_STEPS`` driver steps is refused
   before any work (``sim.duration: 1e5`` at ``sim.step: 1e-5`` would run for days), and so are
   ``sim.check_times`` after the end of the run (accepted silently).
-* Sweeps: more than ``sweep.spec.MAX_POINTS`` points is refused before any point is built
+* Sweeps: more than ``config.sweep.MAX_POINTS`` points is refused before any point is built
   (four 200-value grids materialised 1.6e9 points); a parameter whose values fail is one
   line, not one per value; ``output: car.yaml`` names the sweep file's ``output`` key.
 """
@@ -38,9 +38,9 @@ from conftest import ROOT, one_error, tree_hashes
 
 from lsd_ocp import track as track_mod
 from lsd_ocp.cli import main
+from lsd_ocp.config import sweep as sweep_spec
 from lsd_ocp.jobs import common
 from lsd_ocp.jobs.handling import MAX_SIM_STEPS
-from lsd_ocp.sweep import spec as sweep_spec
 
 CAR = ROOT / "configs" / "rwd_touring_car.yaml"
 CSV = ROOT / "tracks" / "data" / "BrandsHatch.csv"

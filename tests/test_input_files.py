@@ -25,8 +25,8 @@ from conftest import CONFIGS, ROOT, TEST_DATA
 from lsd_ocp.cli import main
 from lsd_ocp.config import load_car
 from lsd_ocp.config import loader as L
+from lsd_ocp.config import tir as T
 from lsd_ocp.errors import ConfigError
-from lsd_ocp.models import tir as T
 
 CAR = CONFIGS / "rwd_touring_car.yaml"
 TRACK = ROOT / "tracks" / "bend_90.yaml"
@@ -428,7 +428,7 @@ def _set(text: str, key: str, value: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-# key -> bad values (each one rule of models/tir.py RANGES, or a non-finite number)
+# key -> bad values (each one rule of config/tir.py RANGES, or a non-finite number)
 TIR_MUTATIONS = {
     "FNOMIN": ["0", "-4000", "nan", "inf", "1e30", "1e999", "1e-9", "99"],
     "UNLOADED_RADIUS": ["0", "-0.3", "300", "0.001"],

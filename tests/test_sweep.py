@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 from conftest import quiet
 
+from lsd_ocp.config.sweep import grid_values
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError
 from lsd_ocp.jobs.sweep import run_sweep
 from lsd_ocp.sweep.run import run_batch
-from lsd_ocp.sweep.spec import grid_values, load_sweep
+from lsd_ocp.sweep.spec import load_sweep
 from lsd_ocp.sweep.store import FAILED, PointRecord, SweepStore
 
 ROOT = Path(__file__).resolve().parents[1]

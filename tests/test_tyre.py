@@ -19,9 +19,7 @@ from conftest import CONFIGS, TEST_DATA
 from pydantic import TypeAdapter, ValidationError
 from scipy.optimize import brentq
 
-from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig, TyreConfig
-from lsd_ocp.models import tyre as T
-from lsd_ocp.models.tir import (
+from lsd_ocp.config.tir import (
     SCALING_NAMES,
     TirError,
     parse_tir,
@@ -29,6 +27,8 @@ from lsd_ocp.models.tir import (
     tir_from_coefficients,
     write_tir,
 )
+from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig, TyreConfig
+from lsd_ocp.models import tyre as T
 
 TIR_FILES = sorted((TEST_DATA / "tyres").glob("*.tir"))
 SAMPLE = CONFIGS / "tyres" / "sample.tir"

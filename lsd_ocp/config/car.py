@@ -12,6 +12,7 @@ from lsd_ocp.config._base import StrictModel
 from lsd_ocp.config.differential import DiffConfig
 from lsd_ocp.config.gg import GGSettings
 from lsd_ocp.config.handling import HandlingSettings
+from lsd_ocp.config.tir import warn_static_loads
 from lsd_ocp.config.tyre import TyreConfig
 from lsd_ocp.config.vehicle import Aero, Brakes, Chassis, Drivetrain, Limits
 
@@ -35,7 +36,5 @@ class CarConfig(StrictModel):
     @model_validator(mode="after")
     def _tyre_fits_the_car(self) -> CarConfig:
         """Warn (not fail) when the static wheel loads are far from the tyre's nominal load."""
-        from lsd_ocp.models.tir import warn_static_loads
-
         warn_static_loads(self)
         return self

@@ -655,9 +655,9 @@ def _kind_schemas() -> dict[str, Any]:
     from lsd_ocp.config.differential import DiffConfig
     from lsd_ocp.config.lap import LapConfig
     from lsd_ocp.config.manoeuvre import Manoeuvre
+    from lsd_ocp.config.sweep import SweepSpec
     from lsd_ocp.config.track import TrackSource
     from lsd_ocp.config.tyre import TyreConfig
-    from lsd_ocp.sweep.spec import SweepSpec
 
     return {
         "car": CarConfig,
@@ -861,7 +861,7 @@ def validate(data: Any, schema: Any, src: Source) -> Any:
             found = detect_kind(data)
             if found is not None and found != wanted:
                 raise kind_error(_display(f), found, wanted) from None
-        from lsd_ocp.models.tir import TirError
+        from lsd_ocp.config.tir import TirError
 
         wrong = _embedded_kind_errors(data, schema, src)
         lines = list(wrong.values())

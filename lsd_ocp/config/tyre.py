@@ -24,7 +24,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, PrivateAttr, field_validator, model_validator
 
 from lsd_ocp.config._base import Bounded, FilePath, StrictModel, field_error, is_file
-from lsd_ocp.models.tir import SCALING_NAMES, TirData, read_tir
+from lsd_ocp.config.tir import SCALING_NAMES, TirData, read_tir
 
 __all__ = ["MFTyreConfig", "SimplifiedTyreConfig", "TyreConfig", "describe_tyre"]
 

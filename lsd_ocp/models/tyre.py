@@ -51,7 +51,7 @@ from scipy.optimize import minimize_scalar
 
 from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig
 from lsd_ocp.models import smooth as sm
-from lsd_ocp.models.tir import TirData
+from lsd_ocp.config.tir import TirData
 
 __all__ = [
     "A_MU",

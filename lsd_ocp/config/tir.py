@@ -34,7 +34,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 
-from lsd_ocp.errors import InputError, LsdOcpWarning
+from lsd_ocp.cache import CACHE
+from lsd_ocp.config.loader import read_text
+from lsd_ocp.errors import ConfigError, InputError, LsdOcpWarning
 
 __all__ = [
     "COEFFICIENT_DEFAULTS",
@@ -437,29 +439,24 @@ def read_tir(path: str | Path) -> TirData:
 
     The file must be text (UTF-8, or Latin-1 as Windows tools write it) of at most 10 MiB.
     """
-    from lsd_ocp.config.loader import read_text  # deferred: the config package imports this
-    from lsd_ocp.errors import ConfigError
-
     p = Path(path)
     try:
         text = read_text(p, what=".tir", latin1=True)
     except ConfigError as exc:
         raise TirError(str(exc)) from None
-    key = (str(p.resolve()), text)
-    if key not in _CACHE:  # the same file, unchanged, is parsed once
-        data = parse_tir(text, p)
-        if len(_CACHE) >= 32:
-            _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = (data, tuple(tir_warnings(data)))
-    data, messages = _CACHE[key]
+    data, messages = CACHE.get_or_build("tir", (str(p.resolve()), text),
+                                        lambda: _parsed(text, p))
     for message in messages:
         warnings.warn(message, TirWarning, stacklevel=2)
     return data
 
 
-#: Parsed files and their warnings by (absolute path, text): a config validates its tyre twice,
-#: a sweep once more for every point.
-_CACHE: dict[tuple[str, str], tuple[TirData, tuple[str, ...]]] = {}
+def _parsed(text: str, path: Path) -> tuple[TirData, tuple[str, ...]]:
+    """A parsed file and its warnings, the value :func:`read_tir` keeps in the ``tir``
+    namespace of :data:`~lsd_ocp.cache.CACHE` by (absolute path, text): a config validates
+    its tyre twice, a sweep once more for every point, and an unchanged file is parsed once."""
+    data = parse_tir(text, path)
+    return data, tuple(tir_warnings(data))
 
 
 def _family(fmt: str | None, fittyp: int | None, where: str) -> str:
@@ -735,7 +732,7 @@ def tir_text(data: TirData) -> str:
     identical numbers.  Scaling factors changed with :meth:`TirData.with_scaling` are written
     into ``[SCALING_COEFFICIENTS]``.
     """
-    lines = ["$ written by lsd-ocp (lsd_ocp.models.tir.write_tir)"]
+    lines = ["$ written by lsd-ocp (lsd_ocp.config.tir.write_tir)"]
     written: set[str] = set()
     sections = list(data.sections)
     # scaling overrides not present in the file go to the scaling section
