@@ -35,7 +35,7 @@ def run_case(name: str, mode: str, step: float | None, derivatives: str,
     """Solve one case in this process and print its figures."""
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.config.track_file import load_lap_config
-    from lsd_ocp.jobs.lap_transient import solve_transient
+    from lsd_ocp.ocp.strategy import solve_lap as solve_transient
 
     track_name, default_step = CASES[name]
     step = step or default_step

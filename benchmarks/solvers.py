@@ -88,7 +88,6 @@ def main() -> None:
 
     from lsd_ocp.config.ocp import TransientSettings
     from lsd_ocp.config.track_file import load_lap_config
-    from lsd_ocp.jobs.lap_transient import _models
     from lsd_ocp.ocp.guess import guess_from_profile, qss_profile
     from lsd_ocp.ocp.problem import build_problem, mesh
     from lsd_ocp.ocp.solve import (
@@ -97,6 +96,7 @@ def main() -> None:
         linear_solver_available,
         solve,
     )
+    from lsd_ocp.ocp.strategy import ocp_model as _models
 
     cfg, _ = load_lap_config(ROOT / "tracks" / f"{args.track}.yaml")
     track = cfg.source.build(cfg.name)

@@ -23,6 +23,16 @@ namespace              budget      holds
 ``sweep``              8 objects   per-worker solvers and tracks of a sweep
 =====================  ==========  =========================================================
 
+The two ``ocp_*`` namespaces keep, per problem structure (mesh, mode, collocation; the
+structure is the group), the MX graph of the transcribed NLP (:mod:`lsd_ocp.ocp.problem`) and
+the IPOPT solvers built on it (cold and warm-start options, :mod:`lsd_ocp.ocp.solve`).
+Keeping the meshes of a manoeuvre's mesh sequence means a re-solve (sweep point, friction)
+rebuilds nothing; keeping them on a circuit costs memory (~4 kB per variable and structure:
+Brands Hatch's 24/12/6/3 m chain peaked at 1.27 GiB with all kept, 1.03 GiB with a
+100 000-variable budget, 0.91 GiB with one structure at a time).  So the least recently used
+structures are dropped, all their entries together, once the structures held would total more
+than 50 000 decision variables.
+
 A second run of the same car therefore reuses its solver, and each sweep worker process
 builds its solver once.  :func:`clear` (also ``lsd_ocp.clear_cache()``) forgets everything,
 or one namespace; :meth:`Cache.stats` reports entries, sizes, budgets, hits and misses.

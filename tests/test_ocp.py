@@ -19,10 +19,12 @@ from lsd_ocp import results
 from lsd_ocp.config.ocp import IpoptSettings, TransientSettings
 from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.errors import SolverError
-from lsd_ocp.jobs.lap_transient import _models, run_transient, solve_transient
+from lsd_ocp.jobs.lap_transient import run_transient
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.ocp.collocation import collocation
 from lsd_ocp.ocp.result import GROUP, from_group, wear_energy
+from lsd_ocp.ocp.strategy import ocp_model as _models
+from lsd_ocp.ocp.strategy import solve_lap as solve_transient
 
 COMPARE_STEP = 3.0  # m, mesh of the open/locked/optimal comparisons
 SETTINGS = TransientSettings(step=COMPARE_STEP)
@@ -125,7 +127,7 @@ def test_locked_reduction_keeps_wheels_together(car):
     x14 = [zz["U"], zz["V"], zz["r"], zz["omega1"], zz["omega2"], zz["omega34"], zz["omega34"],
            zz["Fz1"], zz["Fz2"], zz["Fz3"], zz["Fz4"], 0.0, zz["n"], zz["psi"]]
     xdot = np.array(tm.function(x=x14, u=[zz["delta"], zz["gamma_t"], T_bias],
-                                kappa_track=kap, p=1.0)["xdot"]).ravel()
+                                kappa_track=kap, friction=1.0)["xdot"]).ravel()
     assert abs(xdot[5] - xdot[6]) < 1e-9 * max(1.0, abs(xdot[5]))
     # and the axle speed rate is the mean of the two (Eq 4.25-4.26 summed)
     dz = np.array(locked.rhs(z, np.zeros(2), kap, p)[0]).ravel()
@@ -367,8 +369,8 @@ def test_mesh_sequence_reaches_the_direct_solution(tmp_path):
     """Solving on 4 m first and interpolating onto 2 m gives the 2 m solution of the direct
     solve (same time to solver tolerance); and a solution interpolated onto its own mesh is
     itself (guess_from_mesh round trip)."""
-    from lsd_ocp.jobs.lap_transient import _solve
     from lsd_ocp.ocp.guess import guess_from_mesh
+    from lsd_ocp.ocp.strategy import _solve
 
     car, track = _load(_track_file(tmp_path, SHORT))
     st = TransientSettings(step=2.0, guess="simple", mesh_sequence=[])
@@ -400,7 +402,7 @@ def test_straight_matches_forward_integration(tmp_path):
 
     def rhs(t, x):
         u = [np.interp(t, t_n, res["delta"]), np.interp(t, t_n, res["gamma_t"]), 0.0]
-        return np.array(f(x=x, u=u, kappa_track=0.0, p=1.0)["xdot"]).ravel()
+        return np.array(f(x=x, u=u, kappa_track=0.0, friction=1.0)["xdot"]).ravel()
 
     def reach(t, x):
         return x[11] - track.length

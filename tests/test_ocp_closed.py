@@ -15,8 +15,8 @@ from conftest import ROOT
 
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track_file import load_lap_config
-from lsd_ocp.jobs.lap_transient import solve_transient
 from lsd_ocp.ocp.guess import car_ggv_map
+from lsd_ocp.ocp.strategy import solve_lap as solve_transient
 from lsd_ocp.qss.lap import cornering_limit
 
 RADIUS = 150.0  # m, tracks/sources/skid_pan.yaml

@@ -14,9 +14,10 @@ from conftest import ROOT
 
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track_file import load_lap_config
-from lsd_ocp.jobs.lap_transient import _models, _solve
 from lsd_ocp.ocp.guess import guess_from_profile, simple_profile
 from lsd_ocp.ocp.problem import build_problem, mesh
+from lsd_ocp.ocp.strategy import _solve
+from lsd_ocp.ocp.strategy import ocp_model as _models
 from lsd_ocp.ocp.warm import transfer_multipliers
 
 
@@ -156,19 +157,28 @@ def test_failed_warm_start_is_retried_cold(bend, monkeypatch):
     assert any("warm start did not converge" in m for m in msgs)
 
 
-def test_solver_cache_keeps_small_structures_and_drops_the_oldest(monkeypatch):
+def test_solver_cache_keeps_small_structures_and_drops_the_oldest():
     """The NLP/solver caches keep the meshes of a sequence while they are small, and drop the
     least recently used structures once the total would pass the variable budget."""
-    import lsd_ocp.ocp.cache as C
+    from lsd_ocp.cache import BUDGETS, Cache
 
-    monkeypatch.setattr(C, "MAX_CACHED_VARIABLES", 100)
-    cache = C.StructureCache()
-    cache.put(("a",), 30, 1, "cold")
-    cache.put(("a",), 30, 2, "warm")
-    cache.put(("b",), 30, 3, "cold")  # 30 + 30 <= 100: nothing dropped
-    assert len(cache) == 3
-    assert cache.get(("a",), "warm") == 2 and cache.get(("b",), "cold") == 3  # b used last
-    cache.put(("c",), 60, 4)  # a + b + c = 120: the oldest (a, both entries) goes
-    assert cache.structures() == [("b",), ("c",)] and cache.get(("a",), "cold") is None
-    cache.put(("d",), 200, 5)  # too big even alone: everything else goes
-    assert cache.structures() == [("d",)] and len(cache) == 1
+    assert BUDGETS["ocp_nlp"] == BUDGETS["ocp_solver"] == 50_000
+    cache = Cache({"ocp_solver": 100})  # structure = group, weighed by its variables
+
+    def structures():
+        return cache.groups("ocp_solver")
+
+    def entries():
+        return cache.stats()["ocp_solver"].entries
+
+    cache.put("ocp_solver", "cold", 1, group=("a",), size=30)
+    cache.put("ocp_solver", "warm", 2, group=("a",), size=30)
+    cache.put("ocp_solver", "cold", 3, group=("b",), size=30)  # 30 + 30 <= 100: none dropped
+    assert entries() == 3
+    assert (cache.get("ocp_solver", "warm", group=("a",)) == 2
+            and cache.get("ocp_solver", "cold", group=("b",)) == 3)  # b used last
+    cache.put("ocp_solver", "cold", 4, group=("c",), size=60)  # a + b + c = 120: a goes
+    assert structures() == [("b",), ("c",)]
+    assert cache.get("ocp_solver", "cold", group=("a",)) is None  # both entries of a went
+    cache.put("ocp_solver", "cold", 5, group=("d",), size=200)  # too big alone: the rest go
+    assert structures() == [("d",)] and entries() == 1

@@ -20,8 +20,8 @@ from conftest import CONFIGS, ROOT, quiet
 
 from lsd_ocp.cli import main
 from lsd_ocp.config.track_file import load_lap_config
-from lsd_ocp.jobs.lap_transient import solve_transient
 from lsd_ocp.jobs.sweep import run_sweep
+from lsd_ocp.ocp.strategy import solve_lap as solve_transient
 from lsd_ocp.sweep.spec import load_sweep
 from lsd_ocp.sweep.store import FAILED, SweepStore
 

@@ -37,8 +37,8 @@ def tm(car, tyre):
     return build_transient_vehicle(car, tyre)
 
 
-def _call(tm, x, u, kap=0.0, lam=1.0) -> dict:
-    res = tm.function(x=ca.DM(x), u=ca.DM(u), kappa_track=kap, p=lam)
+def _call(tm, x, u, kap=0.0, friction=1.0) -> dict:
+    res = tm.function(x=ca.DM(x), u=ca.DM(u), kappa_track=kap, friction=friction)
     return {k: np.array(v, dtype=float).ravel() for k, v in res.items()}
 
 
@@ -71,7 +71,7 @@ def _steady_turn_ch7(tm, U, delta):
 
     def res(z):
         x = ca.vertcat(U, z[0], z[1], z[3:7], z[7:11], 0.0, 0.0, 0.0)
-        out = tm.function(x=x, u=ca.vertcat(delta, z[2], 0.0), kappa_track=0.0, p=1.0)
+        out = tm.function(x=x, u=ca.vertcat(delta, z[2], 0.0), kappa_track=0.0, friction=1.0)
         return out["xdot"][0:11]
 
     fz = tm.car.vehicle.mass * 9.80665 / 4
@@ -82,7 +82,7 @@ def _steady_turn_ch7(tm, U, delta):
 def test_layout_and_names(tm):
     f = tm.function
     assert f.name() == "vehicle_ch7"
-    assert f.name_in() == ["x", "u", "kappa_track", "p"]
+    assert f.name_in() == ["x", "u", "kappa_track", "friction"]
     assert f.name_out() == list(TRANSIENT_OUTPUTS)
     assert tm.n_x == 14 and tm.n_u == 3
     assert tm.k_brake == pytest.approx(1 - tm.car.brakes.front_bias)  # Sec 7.1.1, k_p = 1 - B_f
@@ -260,10 +260,10 @@ def test_jacobians_match_finite_differences(tm, car):
     for _ in range(3):
         x, u, kap = _random_state(car)
         x0, u0 = np.array(x), np.array(u)
-        _fd_check(lambda xx, u0=u0, k=kap: tm.function(x=xx, u=u0, kappa_track=k, p=1)["xdot"],
-                  x0, tm.x_scale)
-        _fd_check(lambda uu, x0=x0, k=kap: tm.function(x=x0, u=uu, kappa_track=k, p=1)["xdot"],
-                  u0, tm.u_scale)
+        _fd_check(lambda xx, u0=u0, k=kap:
+                  tm.function(x=xx, u=u0, kappa_track=k, friction=1)["xdot"], x0, tm.x_scale)
+        _fd_check(lambda uu, x0=x0, k=kap:
+                  tm.function(x=x0, u=uu, kappa_track=k, friction=1)["xdot"], u0, tm.u_scale)
 
 
 def test_sx_and_mx_agree(tm, car, tyre):

@@ -149,7 +149,8 @@ class TransientModel:
     Attributes
     ----------
     function : casadi.Function
-        ``"vehicle_ch7"``: inputs ``x, u, kappa_track, p``; outputs :data:`TRANSIENT_OUTPUTS`.
+        ``"vehicle_ch7"``: inputs ``x, u, kappa_track, friction``; outputs
+        :data:`TRANSIENT_OUTPUTS`.
     x_names, u_names, x_units, u_units : tuple of str
         State and control names and units.
     x_scale, u_scale : numpy.ndarray
@@ -201,8 +202,8 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
     car : CarConfig
         Validated car configuration (``limits`` gives ``tau_z`` and ``k_p``).
     tyre : casadi.Function
-        ``"tyre"`` (inputs ``kappa, alpha, Fz, lambda_mu``; outputs ``Fx, Fy``), mapped over the
-        four corners.
+        ``"tyre"`` (inputs ``kappa, alpha, Fz`` and the road friction scale; outputs ``Fx,
+        Fy``), mapped over the four corners.
     symbolic : {"SX", "MX"}
         Symbol type used to build the Function.
     eps_gamma : float
@@ -214,7 +215,8 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
         Function inputs: ``x`` (14) = ``U, V`` [m/s], ``r`` [rad/s], ``omega1..4`` [rad/s],
         ``Fz1..4`` [N], ``s`` [m], ``n`` [m, + right], ``psi`` [rad, + clockwise];
         ``u`` (3) = ``delta`` [rad], ``gamma_t`` [Nm], ``T_bias`` [Nm];
-        ``kappa_track`` [1/m, + right-hand turn]; ``p`` = ``[lambda_mu]``.
+        ``kappa_track`` [1/m, + right-hand turn]; ``friction``, the road friction scale
+        λμ of Sec 7.3.1 [-].
 
         Outputs: ``xdot`` (14, time derivatives: Eq 4.1-4.3, 4.25-4.26 and 4.32-4.33 without
         engine inertia or brake model, 7.1, 7.4-7.6); ``Sf = dt/ds`` [s/m] (Eq 7.20);
@@ -241,11 +243,11 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
     x = S.sym("x", 14)
     u = S.sym("u", 3)
     kap = S.sym("kappa_track")
-    p = S.sym("p", 1)
-    outs = _transient_equations(x, u, kap, p, cp, lp, tyre, k_drive, k_brake,
+    friction = S.sym("friction")
+    outs = _transient_equations(x, u, kap, friction, cp, lp, tyre, k_drive, k_brake,
                                 float(lim.load_lag), layout, eps_gamma)
-    f = ca.Function("vehicle_ch7", [x, u, kap, p], [outs[k] for k in TRANSIENT_OUTPUTS],
-                    ["x", "u", "kappa_track", "p"], list(TRANSIENT_OUTPUTS))
+    f = ca.Function("vehicle_ch7", [x, u, kap, friction], [outs[k] for k in TRANSIENT_OUTPUTS],
+                    ["x", "u", "kappa_track", "friction"], list(TRANSIENT_OUTPUTS))
     if f.has_free():
         raise RuntimeError(f"vehicle_ch7 Function has free symbols: {f.get_free()}")
     fz0 = lp.m * lp.g / 4.0
@@ -259,10 +261,11 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
     )
 
 
-def _transient_equations(x, u, kap, p, cp: ChassisParams, lp: LoadParams, tyre: ca.Function,
+def _transient_equations(x, u, kap, friction, cp: ChassisParams, lp: LoadParams, tyre: ca.Function,
                          k_drive: float, k_brake: float, tau_z: float, layout: str,
                          eps_gamma: float = EPS_GAMMA) -> dict:
-    """Symbolic Chapter 7 equations; returns a dict of named outputs."""
+    """Symbolic Chapter 7 equations (``friction`` = λμ, Sec 7.3.1); returns a dict of named
+    outputs."""
     U, V, r = x[0], x[1], x[2]
     omega = [x[3 + i] for i in range(4)]
     Fz = [x[7 + i] for i in range(4)]
@@ -271,7 +274,7 @@ def _transient_equations(x, u, kap, p, cp: ChassisParams, lp: LoadParams, tyre: 
 
     kappa, alpha = slips(U, V, r, omega, delta, cp)
     res = tyre.map(4)(kappa=ca.horzcat(*kappa), alpha=ca.horzcat(*alpha), Fz=ca.horzcat(*Fz),
-                      lambda_mu=ca.repmat(p[0], 1, 4))
+                      lambda_mu=ca.repmat(friction, 1, 4))
     Fx = [res["Fx"][i] for i in range(4)]
     Fy = [res["Fy"][i] for i in range(4)]
 

@@ -3,10 +3,10 @@
 Two speed profiles:
 
 * :func:`qss_profile` -- the QSS lap (thesis Sec 5.3) over the car's GG-V map
-  (:class:`lsd_ocp.qss.gg.GGSolver`, cached per car and friction within the process);
+  (:mod:`lsd_ocp.qss.pipeline`, kept per car and friction in :data:`lsd_ocp.cache.CACHE`);
 * :func:`simple_profile` -- a point-mass profile: cornering limit ``sqrt(mu g / |kappa|)``,
   forward pass with ``min(mu g, P_max / (m U))`` and backward pass with ``mu g``
-  (``mu = SIMPLE_MU * lambda_mu``).
+  (``mu = SIMPLE_MU * friction``, ``friction`` the road friction scale λμ of Sec 7.3.1).
 
 :func:`guess_from_profile` turns ``U(s)``, ``ax(s)`` into every OCP state on the mesh: on the
 centreline (``n = psi = V = 0``), ``r = U kappa``, free-rolling wheel speeds of the corner
@@ -26,6 +26,7 @@ from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.vehicle import chassis_params
 
 __all__ = [
+    "GUESS_MAP_POINTS",
     "SIMPLE_MU",
     "SIMPLE_V_MAX",
     "Profile",
@@ -46,8 +47,9 @@ SIMPLE_MU = 1.2
 SIMPLE_V_MAX = 70.0
 #: Initial bias magnitude T_mag of the optimal-LSD guess, Nm (small: tanh(dw/eps) ~ 0 anyway).
 GUESS_T_MAG = 100.0
-
-_GGV_CACHE: dict[tuple, Any] = {}
+#: Boundary points per envelope of the guess's GG-V map (at the 7 speeds of
+#: :func:`lsd_ocp.qss.pipeline.map_speeds`).
+GUESS_MAP_POINTS = 37
 
 
 @dataclass(frozen=True)
@@ -196,38 +198,29 @@ def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
 
 
 def car_ggv_map(car: Any, friction: float = 1.0) -> Any:
-    """The car's GG-V map behind :func:`qss_profile` (the ``gg`` settings at 37 points, the
-    speeds of the QSS lap job; IPOPT, about 4 s), cached per car and friction in the process.
-    """
-    from lsd_ocp.jobs.common import build_models
-    from lsd_ocp.jobs.lap import default_map_speeds
-    from lsd_ocp.qss.gg import GGSolver
+    """The car's GG-V map behind :func:`qss_profile` (the ``gg`` settings at
+    :data:`GUESS_MAP_POINTS` points, the speeds of the QSS lap job; IPOPT, about 4 s), kept per
+    car and friction in the process (:func:`lsd_ocp.qss.pipeline.ggv_map`, ``reuse=True``)."""
+    from lsd_ocp.qss.pipeline import ggv_map, map_speeds
 
-    key = (car.model_dump_json(), float(friction))
-    ggv = _GGV_CACHE.get(key)
-    if ggv is None:
-        vm, tyre = build_models(car)
-        settings = car.gg.model_copy(update={"points": 37})
-        res = GGSolver(vm, tyre, settings).compute(default_map_speeds(car), lam=friction)
-        ggv = res.ggv_map()
-        _GGV_CACHE[key] = ggv
-    return ggv
+    return ggv_map(car, friction=friction, speeds=map_speeds(car), points=GUESS_MAP_POINTS,
+                   reuse=True).ggv_map()
 
 
 def qss_profile(track: Any, car: Any, friction: float = 1.0,
                 start_speed: float | None = None, on_line: bool = False) -> Profile:
-    """The QSS lap over the car's GG-V map (7 speeds x 37 points; cached per car/friction),
+    """The QSS lap over the car's GG-V map (7 speeds x 37 points; kept per car and friction),
     on the centreline or (``on_line``) on the minimum-curvature line (:func:`min_curvature_line`).
     """
-    from lsd_ocp.qss.lap import qss_lap
+    from lsd_ocp.qss.pipeline import lap_on_track
 
     ggv = car_ggv_map(car, friction)
     s, kappa = track.s, track.kappa
     line = min_curvature_line(track) if on_line else None
     s_q, k_q = (line[3], line[2]) if line is not None else (s, kappa)
+    lap = lap_on_track(ggv, s_q, k_q, closed=bool(track.closed), start_speed=start_speed)
     if track.closed:
-        s_q, k_q, s = s_q[:-1], k_q[:-1], s[:-1]
-    lap = qss_lap(ggv, s_q, k_q, closed=track.closed, v_start=start_speed)
+        s = s[:-1]
     U, ax = np.asarray(lap.U), np.asarray(lap.ax)
     if track.closed:  # repeat the first sample at s = length
         U, ax, s = np.r_[U, U[0]], np.r_[ax, ax[0]], np.r_[s, track.length]

@@ -53,12 +53,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from lsd_ocp.cache import CACHE
 from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.smooth import smooth_max, smooth_min
 from lsd_ocp.models.transient import TransientModel, driven_axle_torque
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
-from lsd_ocp.ocp.cache import StructureCache
 from lsd_ocp.ocp.collocation import Collocation, collocation
+from lsd_ocp.ocp.parameters import MODEL_PARAMETERS, ParameterLayout
 
 __all__ = [
     "MODES",
@@ -103,13 +104,13 @@ class OcpModel:
     w_scale : numpy.ndarray
         Rate limits (the scaled rates are bounded by +-1).
     rhs : casadi.Function
-        ``"ocp_rhs"``: inputs ``z, w, kappa_track`` [1/m], ``p`` = ``[lambda_mu, eps_dw]``;
-        outputs ``dzds`` (d z / d s), ``Sf`` [s/m], ``path`` = ``[power / P_max, n_front,
-        n_rear]``.
+        ``"ocp_rhs"``: inputs ``z, w, kappa_track`` [1/m], ``params`` (laid out by
+        :attr:`parameters`: ``friction`` = λμ of Sec 7.3.1, ``eps_dw`` [rad/s]); outputs
+        ``dzds`` (d z / d s), ``Sf`` [s/m], ``path`` = ``[power / P_max, n_front, n_rear]``.
     outputs : casadi.Function
         ``"ocp_outputs"``: same inputs; outputs :data:`OUTPUT_NAMES`.
     load_residual : casadi.Function
-        ``"ocp_load_residual"``: inputs ``z, kappa_track, p``; output ``res`` =
+        ``"ocp_load_residual"``: inputs ``z, kappa_track, params``; output ``res`` =
         ``(Fz - Fz_ss) / z_scale`` (4), zero at the quasi-static loads.
     transient : TransientModel
         The Chapter 7 vehicle model.
@@ -117,6 +118,9 @@ class OcpModel:
         The differential model (passive mode) or None.
     max_power : float
         P_max [W] (Eq 7.12).
+    parameters : ParameterLayout
+        Layout of the Functions' ``params`` input
+        (:data:`~lsd_ocp.ocp.parameters.MODEL_PARAMETERS`).
     """
 
     mode: str
@@ -134,6 +138,7 @@ class OcpModel:
     transient: TransientModel = field(repr=False)
     diff: Any = field(default=None, repr=False)
     max_power: float = 0.0
+    parameters: ParameterLayout = MODEL_PARAMETERS
 
     @property
     def n_z(self) -> int:
@@ -239,8 +244,9 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     z = ca.SX.sym("z", nz)
     w = ca.SX.sym("w", len(w_names))
     kap = ca.SX.sym("kappa_track")
-    p = ca.SX.sym("p", 2)
-    lam, eps_dw = p[0], p[1]
+    params = ca.SX.sym("params", MODEL_PARAMETERS.size)
+    par = MODEL_PARAMETERS.split(params)
+    friction, eps_dw = par["friction"], par["eps_dw"]
 
     U, V, r = z[0], z[1], z[2]
     if mode == "locked":
@@ -274,7 +280,8 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     else:
         T_bias = ca.SX(0.0)
     x14 = ca.vertcat(U, V, r, *om, *Fz, 0.0, n, psi)
-    res = tm.function(x=x14, u=ca.vertcat(delta, gamma_t, T_bias), kappa_track=kap, p=lam)
+    res = tm.function(x=x14, u=ca.vertcat(delta, gamma_t, T_bias), kappa_track=kap,
+                      friction=friction)
     xdot, Sf = res["xdot"], res["Sf"]
     om_dot = [xdot[3 + i] for i in range(4)]
     applied = stick and mode in ("optimal", "passive")
@@ -306,8 +313,8 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
                       xdot[10], xdot[12], xdot[13], w, *xd_dot)
     dzds = dzdt * Sf
     path = ca.vertcat(res["power"] / lim.max_power, res["n_front"], res["n_rear"])
-    rhs = ca.Function("ocp_rhs", [z, w, kap, p], [dzds, Sf, path],
-                      ["z", "w", "kappa_track", "p"], ["dzds", "Sf", "path"],
+    rhs = ca.Function("ocp_rhs", [z, w, kap, params], [dzds, Sf, path],
+                      ["z", "w", "kappa_track", "params"], ["dzds", "Sf", "path"],
                       jit_options() if jit else {})
     outs = {
         "omega": ca.vertcat(*om), "T_bias": T_bias, "dw": dw,
@@ -317,12 +324,12 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         "T_wheel": T_wheel, "power": res["power"], "n_front": res["n_front"],
         "n_rear": res["n_rear"], "T_cap": T_cap,
     }
-    outputs = ca.Function("ocp_outputs", [z, w, kap, p], [outs[k] for k in OUTPUT_NAMES],
-                          ["z", "w", "kappa_track", "p"], list(OUTPUT_NAMES))
+    outputs = ca.Function("ocp_outputs", [z, w, kap, params], [outs[k] for k in OUTPUT_NAMES],
+                          ["z", "w", "kappa_track", "params"], list(OUTPUT_NAMES))
     Fz_ss = normal_loads(res["ax"], res["ay"], U, lp)
     load_res = ca.vertcat(*[(Fz[i] - Fz_ss[i]) / fz0 for i in range(4)])
-    load_residual = ca.Function("ocp_load_residual", [z, kap, p], [load_res],
-                                ["z", "kappa_track", "p"], ["res"])
+    load_residual = ca.Function("ocp_load_residual", [z, kap, params], [load_res],
+                                ["z", "kappa_track", "params"], ["res"])
     for f in (rhs, outputs, load_residual):
         if f.has_free():
             raise RuntimeError(f"{f.name()} has free symbols: {f.get_free()}")
@@ -415,16 +422,21 @@ class OcpProblem:
     closed : bool
         Periodic boundary conditions (closed circuit).
     nlp : dict
-        ``x`` (scaled decision vector), ``p`` (parameters), ``f``, ``g`` (MX).
+        ``x`` (scaled decision vector), ``p`` (parameters, laid out by ``parameters``), ``f``,
+        ``g`` (MX).
     key : tuple
         Structure key: problems with equal keys share one built solver.
     lbx, ubx, lbg, ubg, x0, p0 : numpy.ndarray
-        Bounds, initial guess (scaled) and parameter values.
+        Bounds, initial guess (scaled) and parameter values (read and change them by name:
+        :meth:`parameter`, :meth:`set_parameters`).
     unpack : casadi.Function
         ``"unpack"``: input ``v`` (scaled decision vector); outputs ``Zn`` (n_z, N+1) node
         states, ``Zc`` (n_z, N d) collocation states, ``W`` (n_w, N) rates, all physical.
     g_blocks : dict
         Name -> slice of ``g`` (``defect``, ``continuity``, ``path``, ``boundary``).
+    parameters : ParameterLayout
+        Names of ``p0``'s slices: the model's parameters, then ``h``, ``nominal_time``,
+        ``kappa`` and ``kappa_start`` (:mod:`lsd_ocp.ocp.parameters`).
     """
 
     model: OcpModel
@@ -444,6 +456,7 @@ class OcpProblem:
     p0: np.ndarray
     unpack: ca.Function
     g_blocks: dict
+    parameters: ParameterLayout
 
     @property
     def n_variables(self) -> int:
@@ -465,18 +478,29 @@ class OcpProblem:
             (np.asarray(W) / ws).ravel(order="F"),
         ])
 
-    def set_parameters(self, *, friction: float | None = None, eps_dw: float | None = None,
-                       nominal_time: float | None = None) -> None:
-        """Change parameter values (no rebuild)."""
-        if friction is not None:
-            self.p0[0] = friction
-        if eps_dw is not None:
-            self.p0[1] = eps_dw
-        if nominal_time is not None:
-            self.p0[3] = nominal_time
+    def parameter(self, name: str) -> float | np.ndarray:
+        """The value of parameter ``name`` (a float for a scalar parameter)."""
+        value = self.p0[self.parameters.slice(name)]
+        return float(value[0]) if value.size == 1 else value.copy()
+
+    def set_parameters(self, **values: float | np.ndarray | None) -> None:
+        """Change parameter values by name (no rebuild; a value of None is left as it is),
+        e.g. ``set_parameters(friction=0.85, eps_dw=0.05)``."""
+        for name, value in values.items():
+            if value is not None:
+                self.p0[self.parameters.slice(name)] = np.asarray(value, dtype=float).ravel()
+
+    @property
+    def model_parameters(self) -> np.ndarray:
+        """The model Functions' ``params`` input: the model's slice of ``p0``."""
+        return self.p0[self.parameters.prefix(self.model.parameters)]
 
 
-_NLP_CACHE = StructureCache()  # structure key -> (model, nlp, blocks, unpack, key)
+def nlp_parameters(model: OcpModel, n_points: int) -> ParameterLayout:
+    """The NLP's parameter layout: the model's parameters, the mesh step ``h``, the
+    ``nominal_time``, the curvature at the ``n_points`` collocation points and at the start."""
+    return model.parameters.extended(("h", 1), ("nominal_time", 1), ("kappa", n_points),
+                                     ("kappa_start", 1))
 
 
 def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
@@ -524,7 +548,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     the derivative sweeps of CasADi's sparse AD to the few inputs of one point.
     """
     key = (id(model), col.scheme, col.degree, N, closed, float(regularisation), int(threads))
-    hit = _NLP_CACHE.get(key)
+    hit = CACHE.get("ocp_nlp", key)
     if hit is not None and hit[0] is model:
         return hit[1:]
     nz, nw, d = model.n_z, model.n_w, col.degree
@@ -534,18 +558,20 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     Zn = ca.reshape(v[:i0], nz, N + 1)
     Zc = ca.reshape(v[i0:i1], nz, N * d)
     Wv = ca.reshape(v[i1:], nw, N)
-    n_p = 4 + N * d + 1
-    p = ca.MX.sym("p", n_p)
-    lam_eps, h, T_nom = p[0:2], p[2], p[3]
-    kap_c = ca.reshape(p[4:4 + N * d], 1, N * d)
-    kap_0 = p[4 + N * d]
+    layout = nlp_parameters(model, N * d)
+    p = ca.MX.sym("p", layout.size)
+    par = layout.split(p)
+    model_par = p[layout.prefix(model.parameters)]
+    h, T_nom = par["h"], par["nominal_time"]
+    kap_c = ca.reshape(par["kappa"], 1, N * d)
+    kap_0 = par["kappa_start"]
 
     mats = collocation_matrices(col, N)
     zs = ca.DM(model.z_scale)
     ws = ca.DM(model.w_scale)
     F = model.rhs.map(N * d, "thread", threads) if threads > 1 else model.rhs.map(N * d)
     W_pts = ca.mtimes(Wv, mats["E"])
-    f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, lam_eps)
+    f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, model_par)
     Z0 = Zn[:, :N]
     dz = ca.mtimes(Z0, mats["A"]) + ca.mtimes(Zc, mats["B"])
     g_def = ca.vec(dz / h - f / zs)
@@ -555,7 +581,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     if closed:
         g_bnd = Zn[:, N] - Zn[:, 0]
     else:
-        g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, lam_eps)
+        g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, model_par)
     J = h * ca.dot(ca.DM(mats["w_q"]).T, Sf) / T_nom
     if regularisation > 0:
         J = J + regularisation * ca.sumsqr(Wv) / (nw * N)
@@ -567,8 +593,9 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     W_phys = Wv * ws
     unpack = ca.Function("unpack", [v], [Zn * zs, Zc * zs, W_phys], ["v"], ["Zn", "Zc", "W"])
     nlp = {"x": v, "p": p, "f": J, "g": g}
-    _NLP_CACHE.put(key, n_v, (model, nlp, blocks, unpack, key))  # the MX graphs are large
-    return nlp, blocks, unpack, key
+    # the MX graphs are large: weighed by their decision variables (lsd_ocp.cache)
+    CACHE.put("ocp_nlp", key, (model, nlp, blocks, unpack, key, layout), size=n_v)
+    return nlp, blocks, unpack, key, layout
 
 
 def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
@@ -588,7 +615,7 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
         ``Zn`` (n_z, N+1), ``Zc`` (n_z, N d), ``W`` (n_w, N) physical values on this mesh and
         ``time`` [s] (see :mod:`lsd_ocp.ocp.guess`; :func:`mesh` gives the mesh).
     friction : float
-        Road friction scale lambda_mu (Sec 7.3.1).
+        Road friction scale λμ (Sec 7.3.1).
 
     Returns
     -------
@@ -604,8 +631,8 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
     s_nodes, s_c, h = mesh(track, settings)
     N = s_nodes.size - 1
     d = col.degree
-    nlp, blocks, unpack, key = _symbolic_nlp(model, col, N, closed, settings.regularisation,
-                                             int(getattr(settings, "threads", 1)))
+    nlp, blocks, unpack, key, layout = _symbolic_nlp(
+        model, col, N, closed, settings.regularisation, int(getattr(settings, "threads", 1)))
     nw = model.n_w
 
     zl = model.z_lb / model.z_scale
@@ -634,12 +661,12 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
 
     kap_c = track.kappa_at(s_c).T.ravel(order="F")  # (d, N) column-major = interval-major
     T_nom = settings.nominal_time or float(guess.get("time", N * h / 30.0))
-    p0 = np.concatenate([[friction, settings.eps_dw, h, T_nom], kap_c,
-                         [float(track.kappa_at(0.0))]])
+    p0 = layout.pack(friction=friction, eps_dw=settings.eps_dw, h=h, nominal_time=T_nom,
+                     kappa=kap_c, kappa_start=float(track.kappa_at(0.0)))
     prob = OcpProblem(
         model=model, colloc=col, N=N, h=h, s_nodes=s_nodes, s_colloc=s_c, closed=closed,
         nlp=nlp, key=key, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.zeros(lbx.size), p0=p0,
-        unpack=unpack, g_blocks=blocks,
+        unpack=unpack, g_blocks=blocks, parameters=layout,
     )
     x0 = prob.pack(guess["Zn"], guess["Zc"], guess["W"])
     prob.x0 = np.clip(x0, lbx, ubx)

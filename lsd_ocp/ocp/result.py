@@ -111,15 +111,15 @@ def make_result(problem: Any, v: np.ndarray, outcome_like: dict, track: Any) -> 
     Zn, Zc, W = (np.array(a, dtype=float) for a in problem.unpack(v))
     N = problem.N
     s = problem.s_nodes
-    lam_eps = problem.p0[:2]
+    params = problem.model_parameters
     W_nodes = np.concatenate([W, W[:, -1:]], axis=1)  # the rate held over each interval
     kap_n = track.kappa_at(s)
-    outs = model.outputs.map(N + 1)(Zn, W_nodes, kap_n[None, :], lam_eps)
+    outs = model.outputs.map(N + 1)(Zn, W_nodes, kap_n[None, :], params)
     O = {k: np.array(outs[i], dtype=float) for i, k in enumerate(model.outputs.name_out())}
     # time: collocation quadrature of Sf per interval
     Sf_c = np.array(model.rhs.map(N * problem.colloc.degree)(
         Zc, np.repeat(W, problem.colloc.degree, axis=1),
-        track.kappa_at(problem.s_colloc.ravel())[None, :], lam_eps)[1], dtype=float).ravel()
+        track.kappa_at(problem.s_colloc.ravel())[None, :], params)[1], dtype=float).ravel()
     dt = problem.h * (Sf_c.reshape(N, -1) @ problem.colloc.B)
     t = np.r_[0.0, np.cumsum(dt)]
     V = results.Var
@@ -172,8 +172,8 @@ def make_result(problem: Any, v: np.ndarray, outcome_like: dict, track: Any) -> 
         "closed": problem.closed,
         "n_variables": problem.n_variables,
         "n_constraints": problem.n_constraints,
-        "friction": float(problem.p0[0]),
-        "eps_dw": float(problem.p0[1]),
+        "friction": problem.parameter("friction"),
+        "eps_dw": problem.parameter("eps_dw"),
         "wear_energy_total": float(wear[:, -1].sum()),
         "locked_fraction": float(lock.mean()),
         **outcome_like.get("attrs", {}),

@@ -2,8 +2,8 @@
 
 The solver (``nlpsol`` on the MX graph of the mapped point model; ``expand=True`` expands it to
 one SX graph first, see :mod:`lsd_ocp.ocp.backend`) is built once per problem structure and
-cached within the process, so a re-solve after a parameter change (friction, ``eps_dw``)
-costs only the IPOPT iterations.
+cached within the process (namespace ``ocp_solver`` of :data:`lsd_ocp.cache.CACHE`), so a
+re-solve after a parameter change (friction, ``eps_dw``) costs only the IPOPT iterations.
 
 Threads: the OpenBLAS bundled with CasADi (used by MUMPS) is limited to one thread before
 each solve (``openblas_set_num_threads(1)`` through ctypes; ``OMP_NUM_THREADS=1`` is also set
@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from lsd_ocp import interrupt
-from lsd_ocp.ocp.cache import StructureCache
+from lsd_ocp.cache import CACHE
 
 __all__ = ["HSL_SOLVERS", "SolveOutcome", "build_solver", "check_linear_solver", "clear_cache",
            "limit_blas_threads", "linear_solver_available", "solve"]
@@ -38,9 +38,6 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 #: IPOPT linear solvers from the (licensed) HSL library, which IPOPT loads at run time.
 HSL_SOLVERS = ("ma27", "ma57", "ma86", "ma97")
-
-#: Built solvers per problem structure; entry = (IPOPT options, expand, warm).
-_SOLVERS = StructureCache()
 
 
 @dataclass
@@ -197,20 +194,21 @@ def build_solver(problem: Any, ipopt: Any, *, expand: bool = False,
     (:mod:`lsd_ocp.ocp.backend`); ``warm`` adds the primal-dual warm-start options
     (:data:`lsd_ocp.ocp.warm.WARM_START_OPTIONS`)."""
     entry = (ipopt.model_dump_json(), bool(expand), bool(warm))
-    hit = _SOLVERS.get(problem.key, entry)
+    hit = CACHE.get("ocp_solver", entry, group=problem.key)
     if hit is not None:
         return hit[0], 0.0
     t0 = time.perf_counter()
     solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand, warm))
     dt = time.perf_counter() - t0
-    # a few structures (the meshes of a mesh sequence), cold and warm options of each
-    _SOLVERS.put(problem.key, problem.n_variables, (solver, dt), entry)
+    # a few structures (the meshes of a mesh sequence), cold and warm options of each, the
+    # structure weighed by its decision variables (namespace "ocp_solver" of lsd_ocp.cache)
+    CACHE.put("ocp_solver", entry, (solver, dt), group=problem.key, size=problem.n_variables)
     return solver, dt
 
 
 def clear_cache() -> None:
-    """Forget the built solvers."""
-    _SOLVERS.clear()
+    """Forget the built solvers (namespace ``ocp_solver`` of :data:`lsd_ocp.cache.CACHE`)."""
+    CACHE.clear("ocp_solver")
 
 
 def solve(problem: Any, ipopt: Any, *, x0: np.ndarray | None = None,
