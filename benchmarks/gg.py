@@ -11,8 +11,8 @@ import time
 import numpy as np
 from _util import ROOT, peak_rss_mib
 
-from lsd_ocp.jobs.common import build_models, load_car
-from lsd_ocp.qss.gg import GGSolver
+from lsd_ocp.jobs.common import load_car
+from lsd_ocp.qss.pipeline import gg_solver, ggv_map
 
 
 def main() -> None:
@@ -26,11 +26,10 @@ def main() -> None:
         update={"solver": car.gg.solver.model_copy(update={"method": args.method})}
     )
     t0 = time.perf_counter()
-    vm, tyre = build_models(car)
-    solver = GGSolver(vm, tyre, settings)
+    solver = gg_solver(car, settings=settings)  # models + solver, kept for the map below
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
-    res = solver.compute(settings.speeds)
+    res = ggv_map(car, settings=settings)
     t_solve = time.perf_counter() - t0
     its = np.concatenate([e.iterations for e in res.envelopes])
     times = np.concatenate([e.solve_time for e in res.envelopes])

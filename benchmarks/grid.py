@@ -13,8 +13,9 @@ import time
 import numpy as np
 from _util import ROOT, peak_rss_mib
 
-from lsd_ocp.jobs.common import build_models, load_car
+from lsd_ocp.jobs.common import load_car
 from lsd_ocp.jobs.handling import handling_settings
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import handling_maps

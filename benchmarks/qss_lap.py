@@ -10,10 +10,7 @@ import time
 from _util import ROOT, peak_rss_mib
 
 from lsd_ocp.config.track_file import load_lap_config
-from lsd_ocp.jobs.common import build_models
-from lsd_ocp.jobs.lap import default_map_speeds
-from lsd_ocp.qss.gg import GGSolver
-from lsd_ocp.qss.lap import qss_lap
+from lsd_ocp.qss.pipeline import gg_solver, ggv_map, lap_on_track, map_speeds
 
 
 def main() -> None:
@@ -22,22 +19,20 @@ def main() -> None:
     track = cfg.source.build(cfg.name)
     t_track = time.perf_counter() - t0
     car = cfg.vehicle
-    speeds = cfg.qss.speeds or default_map_speeds(car)
+    speeds = cfg.qss.speeds or map_speeds(car)
     t0 = time.perf_counter()
-    vm, tyre = build_models(car)
-    solver = GGSolver(vm, tyre, car.gg.model_copy(update={"points": cfg.qss.points}))
+    gg_solver(car, points=cfg.qss.points)  # models + solver, kept for the map below
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
-    ggv = solver.compute(speeds, lam=cfg.friction)
+    ggv = ggv_map(car, friction=cfg.friction, speeds=speeds, points=cfg.qss.points)
     t_map = time.perf_counter() - t0
     gmap = ggv.ggv_map()
-    s, kappa = track.s[:-1], track.kappa[:-1]
     best = float("inf")
     for _ in range(5):
         t0 = time.perf_counter()
-        lap = qss_lap(gmap, s, kappa, closed=True)
+        lap = lap_on_track(gmap, track.s, track.kappa, closed=True)
         best = min(best, time.perf_counter() - t0)
-    print(f"Brands Hatch, {len(s)} points at {track.ds:g} m, diff {car.differential.type}")
+    print(f"Brands Hatch, {lap.s.size} points at {track.ds:g} m, diff {car.differential.type}")
     print(f"  track build {t_track:.3f} s; models + solver build {t_build:.2f} s")
     print(f"  GG-V map {len(speeds)} speeds x {cfg.qss.points} points: {t_map:.2f} s "
           f"({ggv.n_failed} unconverged)")

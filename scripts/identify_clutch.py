@@ -46,7 +46,7 @@ sys.path.insert(0, str(ROOT))
 
 from lsd_ocp.config.car import CarConfig  # noqa: E402
 from lsd_ocp.config.loader import load_data, validate  # noqa: E402
-from lsd_ocp.jobs.common import build_models  # noqa: E402
+from lsd_ocp.models.build import build_models  # noqa: E402
 from lsd_ocp.qss.gg import GGSolver  # noqa: E402
 
 CAR = ROOT / "configs" / "rwd_touring_car.yaml"

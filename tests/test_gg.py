@@ -13,7 +13,8 @@ from conftest import CONFIGS, ROOT
 
 from lsd_ocp import results
 from lsd_ocp.jobs import gg as gg_job
-from lsd_ocp.jobs.common import build_models, load_car
+from lsd_ocp.jobs.common import load_car
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.gg_problem import build_gg_problem
 from lsd_ocp.qss.lap import qss_lap

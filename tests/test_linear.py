@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from conftest import CONFIGS
 
-from lsd_ocp.jobs.common import build_models, load_car
+from lsd_ocp.jobs.common import load_car
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.linear import (
     build_linearisation,

@@ -1,5 +1,5 @@
-"""Shared job steps: loading cars with their resolved YAML text, building models, and checking
-output paths against the files a run reads (:func:`check_outputs`)."""
+"""Shared job steps: loading cars with their resolved YAML text and checking output paths
+against the files a run reads (:func:`check_outputs`)."""
 
 from __future__ import annotations
 
@@ -37,18 +37,6 @@ def load_car(path: str | Path, diff: str | Path | None = None) -> LoadedCar:
             src.files[("differential",)] = Path(diff).resolve()
     car = validate(data, CarConfig, src)
     return LoadedCar(car=car, path=path, yaml_text=dump_resolved(data))
-
-
-def build_models(car: Any, *, dynamic_diff: bool = False):
-    """(vehicle model, tyre Function) for ``car``; a locked diff gets the exact constraint."""
-    from lsd_ocp.models.differential import build_differential
-    from lsd_ocp.models.tyre import build_tyre_function
-    from lsd_ocp.models.vehicle import build_vehicle
-
-    tyre = build_tyre_function(car.tyre)
-    diff = build_differential(car.differential, dynamic=dynamic_diff)
-    bias = "input" if diff.is_locked else "model"
-    return build_vehicle(car, tyre, diff, bias=bias), tyre
 
 
 def _data_files(data: Any) -> Iterable[Path]:

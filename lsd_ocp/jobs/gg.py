@@ -9,15 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from lsd_ocp import plots, results
-from lsd_ocp.jobs.common import (
-    LoadedCar,
-    build_models,
-    check_outputs,
-    default_output,
-    load_car,
-)
-from lsd_ocp.qss.gg import GGResult, GGSolver
+from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output, load_car
+from lsd_ocp.qss.gg import GGResult
 from lsd_ocp.qss.gg_problem import POINT_UNITS
+from lsd_ocp.qss.pipeline import gg_solver, ggv_map
 
 
 @dataclass
@@ -35,15 +30,13 @@ class GGJob:
 
 
 def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> GGResult:
-    """The GG-V map of one loaded car."""
+    """The GG-V map of one loaded car (``meta["wall_time"]``: the envelopes' solve, without
+    building the solver, which a second map of the same car reuses)."""
     car = loaded.car
-    vm, tyre = build_models(car)
-    solver = GGSolver(vm, tyre, car.gg)
-    sp = speeds if speeds is not None else car.gg.speeds
+    gg_solver(car)  # built (or found) before the clock starts
     t0 = time.perf_counter()
-    res = solver.compute(sp, name=car.name, progress=progress)
+    res = ggv_map(car, speeds=speeds, progress=progress)
     res.meta["wall_time"] = time.perf_counter() - t0
-    res.meta["diff"] = car.differential.type
     return res
 
 
@@ -103,7 +96,7 @@ def to_result_file(res: GGResult, loaded: LoadedCar) -> results.ResultFile:
             "envelope": {
                 "form": res.meta.get("form"),
                 "n_points": res.meta["points"],
-                "lambda_mu": res.meta["lambda_mu"],
+                "lambda_mu": res.meta["friction"],
                 "nlp_variables": res.meta["n_z"],
                 "nlp_constraints": res.meta["n_g"],
                 "method": res.meta["method"],

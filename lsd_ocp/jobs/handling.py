@@ -13,13 +13,8 @@ import numpy as np
 
 from lsd_ocp import results
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import (
-    LoadedCar,
-    build_models,
-    check_outputs,
-    default_output,
-    load_car,
-)
+from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output, load_car
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGResult
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import (
@@ -409,20 +404,14 @@ def _speed_target(man, track):
     if sp.kind == "time":
         tt, uu = np.asarray(sp.time), np.asarray(sp.speed)
         return (lambda t, s: float(np.interp(t, tt, uu))), float(tt[-1]), None
-    from lsd_ocp.jobs.lap import default_map_speeds
-    from lsd_ocp.qss.gg import GGSolver
-    from lsd_ocp.qss.lap import qss_lap
+    from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
     car = man.vehicle
-    vm, tyre = build_models(car)
-    speeds = sp.map_speeds or default_map_speeds(car)
-    gg = GGSolver(vm, tyre, car.gg.model_copy(update={"points": sp.map_points}))
-    ggv = gg.compute(speeds, lam=man.friction, name=car.name).ggv_map()
-    s, kappa = track.s, track.kappa
-    if track.closed:
-        s, kappa = s[:-1], kappa[:-1]
+    speeds = sp.map_speeds or map_speeds(car)
+    ggv = ggv_map(car, friction=man.friction, speeds=speeds, points=sp.map_points)
     try:
-        lap = qss_lap(ggv, s, kappa, closed=track.closed, v_start=man.start_speed)
+        lap = lap_on_track(ggv, track.s, track.kappa, closed=track.closed,
+                           start_speed=man.start_speed)
     except ValueError as exc:
         raise InputError(f"sim {man.name}: {exc}") from None
     L = float(track.length)
@@ -484,7 +473,7 @@ def check_manoeuvre(path: str | Path, man: Any) -> Any:
     """What ``sim`` checks before its run, shared with ``check``: the run length
     (:func:`_check_sim_steps`) and the path's geometry, built as ``lap`` builds a track (its
     errors located at ``path.<key>`` of the manoeuvre file).  Returns the path's track."""
-    from lsd_ocp.jobs.lap import build_source_track
+    from lsd_ocp.config.track_file import build_source_track
 
     _check_sim_steps(path, man)
     return build_source_track(path, man.path, man.name, prefix=("path",))
@@ -508,7 +497,7 @@ def run_sim(manoeuvre_path: str | Path, output: Path | None = None) -> SimJob:
     n_u_extra = 1 if man.vehicle.differential.type == "active" else 0
     sim = Simulator(
         man.vehicle,
-        lam=man.friction,
+        friction=man.friction,
         step=man.sim.step,
         rtol=man.sim.rtol,
         atol=man.sim.atol,

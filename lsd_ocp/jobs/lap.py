@@ -19,10 +19,11 @@ import numpy as np
 from lsd_ocp import plots, results
 from lsd_ocp.config.track_file import build_lap_track, load_lap_config
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import LoadedCar, build_models, check_outputs, default_output
+from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output
 from lsd_ocp.jobs.gg import to_result_file
-from lsd_ocp.qss.gg import GGResult, GGSolver
-from lsd_ocp.qss.lap import QSSLap, qss_lap
+from lsd_ocp.qss.gg import GGResult
+from lsd_ocp.qss.lap import QSSLap
+from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
 
 @dataclass
@@ -37,18 +38,6 @@ class LapJob:
     map_time: float = 0.0
     lap_time_wall: float = 0.0
     warnings: list[str] = field(default_factory=list)
-
-
-def default_map_speeds(car) -> list[float]:
-    """10 m/s up to 98 % of the rev-limited top speed (top gear at the rev limit), 7 speeds."""
-    gb = car.drivetrain.gearbox
-    driven_r = (
-        car.vehicle.rolling_radius_rear
-        if car.drivetrain.layout == "rwd"
-        else car.vehicle.rolling_radius_front
-    )
-    top = car.drivetrain.engine.max_speed * driven_r / gb.ratios[-1]
-    return [float(v) for v in np.linspace(10.0, 0.98 * top, 7)]
 
 
 def run_qss(
@@ -66,25 +55,18 @@ def run_qss(
                         out.with_name(out.stem + "_map.png")], inputs=[path, diff])
     track = build_lap_track(path, cfg)
     car = cfg.vehicle
-    speeds = cfg.qss.speeds if cfg.qss.speeds is not None else default_map_speeds(car)
-    settings = car.gg.model_copy(update={"points": cfg.qss.points})
-    vm, tyre = build_models(car)
+    speeds = cfg.qss.speeds if cfg.qss.speeds is not None else map_speeds(car)
+    bar = progress_factory(len(speeds) * cfg.qss.points, cfg.name) if progress_factory else None
     t0 = time.perf_counter()
-    solver = GGSolver(vm, tyre, settings)
-    bar = progress_factory(len(speeds) * settings.points, cfg.name) if progress_factory else None
-    ggv = solver.compute(
-        speeds, lam=cfg.friction, name=car.name, progress=bar.update if bar is not None else None
-    )
+    ggv = ggv_map(car, friction=cfg.friction, speeds=speeds, points=cfg.qss.points,
+                  progress=bar.update if bar is not None else None)
     if bar is not None:
         bar.close()
-    ggv.meta["diff"] = car.differential.type
     map_time = time.perf_counter() - t0
     t1 = time.perf_counter()
-    s, kappa = track.s, track.kappa
-    if track.closed:  # the last sample repeats the first
-        s, kappa = s[:-1], kappa[:-1]
     try:
-        lap = qss_lap(ggv.ggv_map(), s, kappa, closed=track.closed, v_start=cfg.qss.start_speed)
+        lap = lap_on_track(ggv, track.s, track.kappa, closed=track.closed,
+                           start_speed=cfg.qss.start_speed)
     except ValueError as exc:
         raise InputError(f"{path}: {exc}") from None
     lap_wall = time.perf_counter() - t1

@@ -311,7 +311,7 @@ def build_vehicle(car, tyre: ca.Function, diff, *, bias: Literal["model", "input
           then the diff's inputs or ``T_bias`` [Nm];
         - ``a_lt`` (2): ``[a_x, a_y]`` [m/s^2] used by the quasi-static load transfer
           (Eq 4.5-4.11 with ``U_dot -> a_x`` and ``U r -> a_y``);
-        - ``p`` (1): ``lambda_mu``, road friction scale [-].
+        - ``p`` (1): ``friction``, the road friction scale [-].
 
         Outputs (wheel vectors in order FL, FR, RL, RR): ``xdot``; ``ax = U_dot - V r`` and
         ``ay = V_dot + U r`` [m/s^2] (Eq 4.1-4.2); ``Fz`` [N]; ``kappa`` [-]; ``alpha`` [rad];
@@ -392,7 +392,7 @@ def _vehicle_equations(x, u, a_lt, p, cp: ChassisParams, lp: LoadParams, pt: Pow
     omega = [x[3 + n] for n in range(4)]
     x_d = x[7:]
     delta, throttle, brake = u[0], u[1], u[2]
-    lam = p[0]
+    friction = p[0]
     il, ir = pt.driven
     R_d = cp.radii[il]
     t_d = cp.t_r if pt.layout == "rwd" else cp.t_f
@@ -403,7 +403,7 @@ def _vehicle_equations(x, u, a_lt, p, cp: ChassisParams, lp: LoadParams, pt: Pow
     kappa, alpha = slips(U, V, r, omega, delta, cp)
     tyre4 = tyre.map(4)
     res = tyre4(kappa=ca.horzcat(*kappa), alpha=ca.horzcat(*alpha), Fz=ca.horzcat(*Fz),
-                lambda_mu=ca.repmat(lam, 1, 4))
+                lambda_mu=ca.repmat(friction, 1, 4))
     Fx = [res["Fx"][n] for n in range(4)]
     Fy = [res["Fy"][n] for n in range(4)]
 

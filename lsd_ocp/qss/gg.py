@@ -114,7 +114,7 @@ class GGSolver:
         and a locked-like local optimum often coexist, so both are tried."""
         return self.problem.meta["n_extra"] > 0 and not self.problem.meta["locked_exact"]
 
-    def _best_over_inputs(self, U, theta, ax_c, lam, sol: Solution) -> Solution:
+    def _best_over_inputs(self, U, theta, ax_c, friction, sol: Solution) -> Solution:
         """Re-solve from ``sol`` with the diff inputs at each bound; keep the best optimum."""
         pr = self.problem
         k = slice(8, 8 + pr.meta["n_extra"])
@@ -122,14 +122,14 @@ class GGSolver:
         for bound in (pr.lbz[k], pr.ubz[k]):
             z0 = sol.z.copy()
             z0[k] = bound
-            trial = self.solver.solve(z0, self._p(U, theta, ax_c, lam))
+            trial = self.solver.solve(z0, self._p(U, theta, ax_c, friction))
             if trial.success and trial.f < best.f - 1e-9:
                 best = trial
         return best
 
     # -- one point -------------------------------------------------------------------------
-    def _p(self, U: float, theta: float, ax_c: float, lam: float) -> np.ndarray:
-        return np.array([U, theta, ax_c, lam])
+    def _p(self, U: float, theta: float, ax_c: float, friction: float) -> np.ndarray:
+        return np.array([U, theta, ax_c, friction])
 
     def _guess(self, U: float, theta: float, ax_c: float, rho: float) -> np.ndarray:
         ax, ay = ax_c + rho * np.cos(theta), rho * np.sin(theta)
@@ -138,10 +138,11 @@ class GGSolver:
         return z
 
     def solve_point(
-        self, U: float, theta: float, ax_c: float, lam: float, starts: list[Solution | np.ndarray]
+        self, U: float, theta: float, ax_c: float, friction: float,
+        starts: list[Solution | np.ndarray],
     ) -> Solution:
         """Try each start in turn (a Solution warm-starts with its multipliers)."""
-        p = self._p(U, theta, ax_c, lam)
+        p = self._p(U, theta, ax_c, friction)
         best: Solution | None = None
         for k, start in enumerate(starts):
             if isinstance(start, Solution):
@@ -162,7 +163,7 @@ class GGSolver:
     def envelope(
         self,
         U: float,
-        lam: float = 1.0,
+        friction: float = 1.0,
         previous: Envelope | None = None,
         prev_solutions: list[Solution] | None = None,
         progress: Callable[[int], None] | None = None,
@@ -176,11 +177,13 @@ class GGSolver:
         prev_a, prev_b = self._last_ab if (seeds and self._last_ab) else (None, None)
         a_starts: list = _seed(prev_a) + ([seeds[0].z] if seeds else [])
         b_starts: list = _seed(prev_b) + ([seeds[-1].z] if seeds else [])
-        sol_a = self.solve_point(U, 0.0, 0.0, lam, [*a_starts, self._guess(U, 0.0, 0.0, 5.0)])
-        sol_b = self.solve_point(U, np.pi, 0.0, lam, [*b_starts, self._guess(U, np.pi, 0.0, 12.0)])
+        sol_a = self.solve_point(U, 0.0, 0.0, friction,
+                                 [*a_starts, self._guess(U, 0.0, 0.0, 5.0)])
+        sol_b = self.solve_point(U, np.pi, 0.0, friction,
+                                 [*b_starts, self._guess(U, np.pi, 0.0, 12.0)])
         self._last_ab = (sol_a, sol_b)
-        ax_a = float(self.problem.unpack(sol_a.z, self._p(U, 0.0, 0.0, lam))[0])
-        ax_b = float(self.problem.unpack(sol_b.z, self._p(U, np.pi, 0.0, lam))[0])
+        ax_a = float(self.problem.unpack(sol_a.z, self._p(U, 0.0, 0.0, friction))[0])
+        ax_b = float(self.problem.unpack(sol_b.z, self._p(U, np.pi, 0.0, friction))[0])
         if not (sol_a.success and sol_b.success):
             ax_a, ax_b = (ax_a if sol_a.success else 5.0), (ax_b if sol_b.success else -12.0)
         if polar:
@@ -209,9 +212,9 @@ class GGSolver:
                 inner[-1] *= 0.5
                 starts.append(inner)
             starts.extend(self._guess(U, th_p, c, f * rho0) for f in (1.0, 0.5, 0.25))
-            sol = self.solve_point(U, th_p, c, lam, starts)
+            sol = self.solve_point(U, th_p, c, friction, starts)
             if self._multistart and sol.success:
-                sol = self._best_over_inputs(U, th_p, c, lam, sol)
+                sol = self._best_over_inputs(U, th_p, c, friction, sol)
             sols.append(sol)
             prev = sol if sol.success else prev
             if progress is not None:
@@ -222,13 +225,13 @@ class GGSolver:
                 th_p, c = (thetas[i], ax_c) if polar else (0.5 * np.pi, thetas[i])
                 inner = sols[i + 1].z.copy()
                 inner[-1] *= 0.5
-                retry = self.solve_point(U, th_p, c, lam, [sols[i + 1], sols[i + 1].z, inner])
+                retry = self.solve_point(U, th_p, c, friction, [sols[i + 1], sols[i + 1].z, inner])
                 if retry.success:
                     sols[i] = retry
         outs = {k: [] for k in POINT_OUTPUTS}
         for i, sol in enumerate(sols):
             th_p, c = (thetas[i], ax_c) if polar else (0.5 * np.pi, thetas[i])
-            vals = self.problem.unpack(sol.z, self._p(U, th_p, c, lam))
+            vals = self.problem.unpack(sol.z, self._p(U, th_p, c, friction))
             for k, v in zip(POINT_OUTPUTS, vals, strict=True):
                 outs[k].append(np.asarray(v).ravel())
         outputs = {k: _stack(v) for k, v in outs.items()}
@@ -247,7 +250,7 @@ class GGSolver:
     def compute(
         self,
         speeds,
-        lam: float = 1.0,
+        friction: float = 1.0,
         name: str = "car",
         progress: Callable[[int], None] | None = None,
     ) -> GGResult:
@@ -255,7 +258,7 @@ class GGSolver:
         envelopes, prev_sols = [], None
         for U in speeds:
             env, prev_sols = self.envelope(
-                float(U), lam, prev_solutions=prev_sols, progress=progress
+                float(U), friction, prev_solutions=prev_sols, progress=progress
             )
             envelopes.append(env)
         return GGResult(
@@ -264,7 +267,7 @@ class GGSolver:
             meta={
                 "form": self.settings.form,
                 "points": self.settings.points,
-                "lambda_mu": lam,
+                "friction": friction,
                 "n_z": self.problem.n_z,
                 "n_g": self.problem.n_g,
                 "method": self.solver.method,

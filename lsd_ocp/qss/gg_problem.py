@@ -10,7 +10,7 @@ Decision vector (each entry scaled to order one):
   or, for a locked axle, the internal bias torque that keeps both wheels at one speed;
 * ``rho`` the envelope radius.
 
-Parameters ``p = [U, theta, ax_c, lambda_mu]``: speed, the direction in the (ax, ay) plane and
+Parameters ``p = [U, theta, ax_c, friction]``: speed, the direction in the (ax, ay) plane and
 the centre of the polar sweep (``ax = ax_c + rho cos theta``, ``ay = rho sin theta``); with
 ``form="slice"`` the thesis' fixed-ax form is used instead (``ax = ax_c``, ``ay = rho``, Eq
 5.7-5.8).  Points A and B (Eq 5.4-5.6) are the polar directions theta = 0 and pi about 0.
@@ -83,7 +83,7 @@ POINT_UNITS = {
     "diff_u": "Pa",
 }
 
-P_NAMES = ("U", "theta", "ax_c", "lambda_mu")
+P_NAMES = ("U", "theta", "ax_c", "friction")
 
 
 def build_gg_problem(
@@ -123,7 +123,7 @@ def build_gg_problem(
     scale = np.r_[0.1, 2.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, extra_scale, 10.0]
     z = ca.SX.sym("z", len(names))
     p = ca.SX.sym("p", len(P_NAMES))
-    U, theta, ax_c, lam = p[0], p[1], p[2], p[3]
+    U, theta, ax_c, friction = p[0], p[1], p[2], p[3]
     w = z * scale
     delta, V, r = w[0], w[1], w[2]
     omega = w[3:7] * U / R
@@ -139,7 +139,7 @@ def build_gg_problem(
     brake = smooth_relu(-u_tb, EPS_UNIT)
     x = ca.vertcat(U, V, r, omega)
     u = ca.vertcat(delta, throttle, brake, extra)
-    out = vm.function(x=x, u=u, a_lt=ca.vertcat(ax_t, ay_t), p=lam)
+    out = vm.function(x=x, u=u, a_lt=ca.vertcat(ax_t, ay_t), p=friction)
     xdot, kappa, alpha, Fz = out["xdot"], out["kappa"], out["alpha"], out["Fz"]
     Udot = ax_t + V * r
 
@@ -157,7 +157,7 @@ def build_gg_problem(
     outside, inside = ((0, 2), (1, 3)) if side == 1 else ((1, 3), (0, 2))
     # dFy/dalpha / Fz of each outside tyre: positive before the force peak.  (The slope of an
     # odd force curve is even in alpha, so the same test holds in left-hand turns.)
-    slope = [dfy(kappa[n], alpha[n], Fz[n], lam) / Fz[n] for n in outside]
+    slope = [dfy(kappa[n], alpha[n], Fz[n], friction) / Fz[n] for n in outside]
     engine_max = car.drivetrain.engine.max_speed
     g_in = [out["omega_e"] / engine_max, V / U, *slope, Fz[inside[0]] / 1e3, Fz[inside[1]] / 1e3]
     g_in_names = [

@@ -10,7 +10,7 @@ is zero (a pure feasibility problem, Eq 6.5-6.6); with free diff inputs (the act
 pressure) a small regularisation ``EPS_REG * sum(z_diff^2)`` picks the least pressure that makes
 the point feasible, unless the caller fixes the inputs through their bounds.
 
-The NLP is built once per car (parameters ``p = [U, ax, ay, lambda_mu]``) and warm-started along
+The NLP is built once per car (parameters ``p = [U, ax, ay, friction]``) and warm-started along
 each grid row (constant ax, ay increasing), each row seeded from its neighbour row.
 """
 
@@ -29,7 +29,7 @@ from lsd_ocp.qss.gg_problem import POINT_OUTPUTS, build_gg_problem, initial_gues
 from lsd_ocp.qss.nlp import Problem, Solution, Solver
 
 #: Parameters of the feasibility NLP.
-FEAS_P_NAMES = ("U", "ax", "ay", "lambda_mu")
+FEAS_P_NAMES = ("U", "ax", "ay", "friction")
 #: Weight of the regularisation on free differential inputs (scaled to order one), -.
 EPS_REG = 1e-4
 
@@ -50,7 +50,7 @@ def build_feasibility_problem(
     Returns
     -------
     Problem
-        Decision vector: the GG vector without ``rho``; parameters ``[U, ax, ay, lambda_mu]``
+        Decision vector: the GG vector without ``rho``; parameters ``[U, ax, ay, friction]``
         [m/s, m/s^2, m/s^2, -].  ``unpack(z, p)`` returns :data:`POINT_OUTPUTS` and
         ``meta["trim"]`` is a Function ``trim(z, p) -> (x, u, a_lt)`` giving the vehicle
         Function's inputs at the trimmed point (``x = [U, V, r, omega1..4]``,
@@ -63,9 +63,9 @@ def build_feasibility_problem(
     n = base.n_z - 1
     z = ca.SX.sym("z", n)
     p = ca.SX.sym("p", len(FEAS_P_NAMES))
-    U, ax, ay, lam = p[0], p[1], p[2], p[3]
+    U, ax, ay, friction = p[0], p[1], p[2], p[3]
     z_full = ca.vertcat(z, ay / scale[-1])
-    p_full = ca.vertcat(U, 0.0, ax, lam)  # [U, theta (unused in slice form), ax_c, lambda_mu]
+    p_full = ca.vertcat(U, 0.0, ax, friction)  # [U, theta (unused in slice form), ax_c, friction]
     g = ca.substitute(base.g, ca.vertcat(base.z, base.p), ca.vertcat(z_full, p_full))
     n_extra = base.meta["n_extra"]
     extra_z = z[8 : 8 + n_extra]
@@ -129,7 +129,7 @@ class GridResult:
     z: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     edge_ax: np.ndarray = field(default_factory=lambda: np.zeros(0))
     edge_ay: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    lambda_mu: float = 1.0
+    friction: float = 1.0
 
     @property
     def n_points(self) -> int:
@@ -210,7 +210,7 @@ class FeasibilitySolver:
         U: float,
         ax: float,
         ay: float,
-        lam: float = 1.0,
+        friction: float = 1.0,
         starts: list | None = None,
         *,
         lbz: np.ndarray | None = None,
@@ -219,7 +219,7 @@ class FeasibilitySolver:
         """Solve one point, trying each start (a :class:`Solution` warm-starts with its
         multipliers), then a cold guess.  Returns the first converged solution, else the first
         attempt."""
-        p = np.array([U, ax, ay, lam], dtype=float)
+        p = np.array([U, ax, ay, friction], dtype=float)
         tries = [*list(starts or []), self.guess(U, ax, ay)]
         lo = self.problem.lbz if lbz is None else lbz
         hi = self.problem.ubz if ubz is None else ubz
@@ -240,9 +240,9 @@ class FeasibilitySolver:
         assert first is not None
         return first
 
-    def point_values(self, sol: Solution, U: float, ax: float, ay: float, lam: float = 1.0):
+    def point_values(self, sol: Solution, U: float, ax: float, ay: float, friction: float = 1.0):
         """(outputs dict, x, u, a_lt) of a solved point."""
-        p = np.array([U, ax, ay, lam], dtype=float)
+        p = np.array([U, ax, ay, friction], dtype=float)
         vals = self.problem.unpack(sol.z, p)
         outs = {k: np.asarray(v).ravel() for k, v in zip(POINT_OUTPUTS, vals, strict=True)}
         x, u, a = (np.asarray(v).ravel() for v in self.trim(sol.z, p))
@@ -253,7 +253,7 @@ class FeasibilitySolver:
         ggv: GGVMap,
         U: float,
         step: float,
-        lam: float = 1.0,
+        friction: float = 1.0,
         *,
         edge_margin: float = 0.0,
         progress=None,
@@ -307,13 +307,13 @@ class FeasibilitySolver:
                 if nb is not None:
                     starts.append(nb.z if prev is not None else nb)
                 sol = None
-                p_pt = np.array([U, ax_g[i], ay_g[jj], lam])
+                p_pt = np.array([U, ax_g[i], ay_g[jj], friction])
                 for st in starts[:1] + starts[2:]:
                     sol = self._try_newton(st.z if isinstance(st, Solution) else st, p_pt)
                     if sol is not None:
                         break
                 if sol is None:
-                    sol = self.solve_point(U, ax_g[i], ay_g[jj], lam, starts)
+                    sol = self.solve_point(U, ax_g[i], ay_g[jj], friction, starts)
                 iters[i, jj], times[i, jj] = sol.iterations, sol.solve_time
                 if progress is not None:
                     progress(1)
@@ -322,7 +322,7 @@ class FeasibilitySolver:
                 feasible[i, jj] = True
                 row_seed[(i, jj)] = sol
                 prev = sol
-                o, x, u, a = self.point_values(sol, U, ax_g[i], ay_g[jj], lam)
+                o, x, u, a = self.point_values(sol, U, ax_g[i], ay_g[jj], friction)
                 X[i, jj], Uu[i, jj], A[i, jj], Z[i, jj] = x, u, a, sol.z
                 for k, v in o.items():
                     if k not in outs:
@@ -345,5 +345,5 @@ class FeasibilitySolver:
             z=Z,
             edge_ax=edge_ax,
             edge_ay=edge_ay,
-            lambda_mu=float(lam),
+            friction=float(friction),
         )

@@ -85,7 +85,7 @@ def handling_maps(fs: FeasibilitySolver, grid: GridResult, settings, lin=None) -
     metrics.  ``settings`` is a :class:`~lsd_ocp.config.handling.HandlingSettings`."""
     lin = lin or build_linearisation(fs.vm)
     m = grid.feasible
-    A, B = linearise_points(lin, grid.x[m], grid.u[m], grid.a_lt[m], grid.lambda_mu)
+    A, B = linearise_points(lin, grid.x[m], grid.u[m], grid.a_lt[m], grid.friction)
     o = grid.outputs
     eig, bw, h0, ua = _metrics(
         A, B, grid.speed, o["delta"][m], o["r"][m], fs.wheelbase, settings
@@ -149,16 +149,16 @@ def phase_points(ggv: GGVMap, U: float, phases) -> list[tuple[str, float, float]
     return out
 
 
-def _solve_walking_in(fs: FeasibilitySolver, U: float, ax: float, ay: float, lam: float,
+def _solve_walking_in(fs: FeasibilitySolver, U: float, ax: float, ay: float, friction: float,
                       **bounds):
     """Solve a point; if the direct (cold) solve fails, continue from ``ax = ay = 0`` along the
     ray to the point in :data:`CONTINUATION_STEPS` steps, each warm-started from the last."""
-    sol = fs.solve_point(U, ax, ay, lam, **bounds)
+    sol = fs.solve_point(U, ax, ay, friction, **bounds)
     if sol.success or (ax == 0.0 and ay == 0.0):
         return sol
     prev = None
     for k in np.arange(1, CONTINUATION_STEPS + 1) / CONTINUATION_STEPS:
-        s = fs.solve_point(U, k * ax, k * ay, lam, starts=None if prev is None else [prev],
+        s = fs.solve_point(U, k * ax, k * ay, friction, starts=None if prev is None else [prev],
                            **bounds)
         if not s.success:
             return sol
@@ -166,7 +166,7 @@ def _solve_walking_in(fs: FeasibilitySolver, U: float, ax: float, ay: float, lam
     return prev
 
 
-def point_metrics(fs: FeasibilitySolver, U: float, ax: float, ay: float, settings, lam=1.0,
+def point_metrics(fs: FeasibilitySolver, U: float, ax: float, ay: float, settings, friction=1.0,
                   lin=None, ref: float | None = None, **bounds) -> dict:
     """Solve one point and return its metrics (``ok`` False if the NLP failed).
 
@@ -175,13 +175,13 @@ def point_metrics(fs: FeasibilitySolver, U: float, ax: float, ay: float, setting
     [rad/s] (locked when ``|dw| < 0.1 rad/s``, Sec 4.1.7).
     """
     lin = lin or build_linearisation(fs.vm)
-    sol = _solve_walking_in(fs, U, ax, ay, lam, **bounds)
+    sol = _solve_walking_in(fs, U, ax, ay, friction, **bounds)
     if not sol.success:
         return {"ok": False, "ax": ax, "ay": ay, "eig_max": np.nan, "yaw_bandwidth": np.nan,
                 "yaw_bandwidth_norm": np.nan, "N_diff": np.nan, "T_lock": np.nan,
                 "T_cap": np.nan, "dw": np.nan, "solution": sol}
-    o, x, u, a = fs.point_values(sol, U, ax, ay, lam)
-    A, B = linearise_points(lin, x, u, a, lam)
+    o, x, u, a = fs.point_values(sol, U, ax, ay, friction)
+    A, B = linearise_points(lin, x, u, a, friction)
     eig, bw, h0, ua = _metrics(A, B, U, o["delta"], o["r"], fs.wheelbase, settings)
     il, ir = fs.vm.driven
     return {
@@ -194,9 +194,9 @@ def point_metrics(fs: FeasibilitySolver, U: float, ax: float, ay: float, setting
     }
 
 
-def reference_bandwidth(fs: FeasibilitySolver, U: float, settings, lam=1.0, lin=None) -> float:
+def reference_bandwidth(fs: FeasibilitySolver, U: float, settings, friction=1.0, lin=None) -> float:
     """Bandwidth at ax = ay = 0 and speed ``U`` [Hz] (normalisation of Sec 6.3.3)."""
-    r = point_metrics(fs, U, 0.0, 0.0, settings, lam, lin)
+    r = point_metrics(fs, U, 0.0, 0.0, settings, friction, lin)
     return r["yaw_bandwidth"]
 
 
@@ -219,11 +219,11 @@ class PhaseRow:
 
 
 def phase_table(fs: FeasibilitySolver, setup: str, U: float,
-                points: list[tuple[str, float, float]], settings, lam=1.0) -> PhaseRow:
+                points: list[tuple[str, float, float]], settings, friction=1.0) -> PhaseRow:
     """Tables 6.6-6.7 for one setup at one speed (the points are shared by all setups)."""
     lin = build_linearisation(fs.vm)
-    ref = reference_bandwidth(fs, U, settings, lam, lin)
-    rows = [point_metrics(fs, U, ax, ay, settings, lam, lin, ref) for _, ax, ay in points]
+    ref = reference_bandwidth(fs, U, settings, friction, lin)
+    rows = [point_metrics(fs, U, ax, ay, settings, friction, lin, ref) for _, ax, ay in points]
     return PhaseRow(
         setup=setup, speed=U, names=[p[0] for p in points], ax=[p[1] for p in points],
         ay=[p[2] for p in points], eig_max=[r["eig_max"] for r in rows],
@@ -300,13 +300,13 @@ def handling_optimal_active(fs: FeasibilitySolver, grid: GridResult, settings,
     feas = np.zeros(shape, dtype=bool)
     ay_max = np.array([grid.ay[np.nonzero(r)[0][-1]] if r.any() else np.nan
                        for r in grid.feasible])
-    ref = reference_bandwidth(fs, grid.speed, settings, grid.lambda_mu, lin)
-    U, lam = grid.speed, grid.lambda_mu
+    ref = reference_bandwidth(fs, grid.speed, settings, grid.friction, lin)
+    U, friction = grid.speed, grid.friction
 
     def evaluate(zp: float, start: np.ndarray, ws: float, wa: float):
         lb, ub = lb0.copy(), ub0.copy()
         lb[k] = ub[k] = zp
-        r = _fixed(fs, U, ax, ay, lam, lin, ref, settings, lb, ub, start)
+        r = _fixed(fs, U, ax, ay, friction, lin, ref, settings, lb, ub, start)
         if not r["ok"] or not np.isfinite(r["eig_max"]):
             return np.inf, r
         f = r["yaw_bandwidth_norm"] if np.isfinite(r["yaw_bandwidth_norm"]) else 0.0
@@ -355,13 +355,13 @@ def handling_optimal_active(fs: FeasibilitySolver, grid: GridResult, settings,
     return HandlingMaps(grid=g2, maps=maps, bandwidth_ref=ref)
 
 
-def _fixed(fs, U, ax, ay, lam, lin, ref, settings, lb, ub, start: np.ndarray) -> dict:
+def _fixed(fs, U, ax, ay, friction, lin, ref, settings, lb, ub, start: np.ndarray) -> dict:
     """Metrics of one point with the pressure fixed through the bounds ``lb = ub``."""
-    sol = fs.solve_point(U, ax, ay, lam, [np.clip(start, lb, ub)], lbz=lb, ubz=ub)
+    sol = fs.solve_point(U, ax, ay, friction, [np.clip(start, lb, ub)], lbz=lb, ubz=ub)
     if not sol.success:
         return {"ok": False, "eig_max": np.nan}
-    o, x, u, a = fs.point_values(sol, U, ax, ay, lam)
-    A, B = linearise_points(lin, x, u, a, lam)
+    o, x, u, a = fs.point_values(sol, U, ax, ay, friction)
+    A, B = linearise_points(lin, x, u, a, friction)
     eig, bw, h0, ua = _metrics(A, B, U, o["delta"], o["r"], fs.wheelbase, settings)
     return {
         "ok": True, "eig_max": float(eig[0]), "yaw_bandwidth": float(bw[0]),

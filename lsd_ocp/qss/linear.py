@@ -52,7 +52,7 @@ def build_linearisation(vm) -> ca.Function:
     casadi.Function
         Inputs as the vehicle Function: ``x`` [U m/s, V m/s, r rad/s, omega1..4 rad/s, diff
         states], ``u`` [delta rad, throttle -, brake -, diff inputs], ``a_lt`` [ax, ay m/s^2],
-        ``p`` [lambda_mu].  Outputs ``A`` (n x n, n = n_x - 1, states V, r, omega1..4, diff
+        ``p`` [friction].  Outputs ``A`` (n x n, n = n_x - 1, states V, r, omega1..4, diff
         states; units of d(state_i dot)/d(state_j)), ``B`` (n x n_u; the first column is the
         steer input, [state unit / s / rad]) and ``xdot`` (n) at the point.
     """
@@ -73,7 +73,7 @@ def build_linearisation(vm) -> ca.Function:
 
 
 def linearise_points(
-    fn: ca.Function, x: np.ndarray, u: np.ndarray, a_lt: np.ndarray, lam: float = 1.0
+    fn: ca.Function, x: np.ndarray, u: np.ndarray, a_lt: np.ndarray, friction: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """Evaluate ``fn`` (from :func:`build_linearisation`) at N points with one mapped call.
 
@@ -85,7 +85,7 @@ def linearise_points(
         n = fn.size1_out(0)
         return np.zeros((0, n, n)), np.zeros((0, n, fn.size2_out(1)))
     fm = fn.map(N)
-    A, B, _ = fm(x.T, u.T, a_lt.T, np.full((1, N), lam))
+    A, B, _ = fm(x.T, u.T, a_lt.T, np.full((1, N), friction))
     n = fn.size1_out(0)
     nu = fn.size2_out(1)
     A = np.asarray(A).reshape(n, N, n).transpose(1, 0, 2)

@@ -8,7 +8,7 @@ loop.  It is closed exactly by integrating a semi-explicit DAE with CasADi's ``i
 * differential states ``x = [U, V, r, omega1..4, diff states, X, Y, psi]`` (chassis, wheels,
   position and heading in the track frame, see :mod:`lsd_ocp.sim.driver`);
 * algebraic states ``z = a_lt = [ax, ay]`` with ``0 = z - (ax, ay)(x, u, z)``;
-* parameters ``p = [u, lambda_mu]``: the driver's inputs, held over each sample (zero-order
+* parameters ``p = [u, friction]``: the driver's inputs, held over each sample (zero-order
   hold, ``sim.step``).
 
 Along the run the model is linearised every ``linearise_every`` seconds with the same
@@ -28,6 +28,7 @@ import numpy as np
 
 from lsd_ocp import interrupt
 from lsd_ocp.errors import InputError
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.linear import build_linearisation, dominant_eig, linearise_points
 from lsd_ocp.sim.driver import Driver, PathFollower
@@ -84,17 +85,15 @@ class SimResult:
 class Simulator:
     """The DAE integrator, the linearisation and the QSS trim solver of one car."""
 
-    def __init__(self, car, *, lam: float = 1.0, step: float = 0.01, rtol: float = 1e-6,
+    def __init__(self, car, *, friction: float = 1.0, step: float = 0.01, rtol: float = 1e-6,
                  atol: float = 1e-6, diff_inputs: np.ndarray | None = None):
-        from lsd_ocp.jobs.common import build_models
-
         vm, tyre = build_models(car)
         if vm.bias == "input":
             raise InputError(
                 "sim: an exactly locked differential has no bias law to integrate; use a plate "
                 "differential with a large preload instead"
             )
-        self.car, self.vm, self.lam, self.step = car, vm, float(lam), float(step)
+        self.car, self.vm, self.friction, self.step = car, vm, float(friction), float(step)
         n_x, n_u = vm.n_x, vm.n_u
         self.n_x, self.n_u = n_x, n_u
         self.diff_inputs = np.zeros(n_u - 3) if diff_inputs is None else np.asarray(diff_inputs)
@@ -129,22 +128,22 @@ class Simulator:
     # ---------------------------------------------------------------------------------------
     def trim(self, U: float, ax: float, ay: float):
         """The QSS trim (x, u, a_lt) at (U, ax, ay); InputError if it does not converge."""
-        sol = self.fs.solve_point(U, ax, ay, self.lam)
+        sol = self.fs.solve_point(U, ax, ay, self.friction)
         if not sol.success:
             raise InputError(
                 f"sim: no quasi-steady state at U = {U:g} m/s, ax = {ax:g}, ay = {ay:g} m/s^2 "
                 "(outside the car's envelope?)"
             )
-        _, x, u, a = self.fs.point_values(sol, U, ax, ay, self.lam)
+        _, x, u, a = self.fs.point_values(sol, U, ax, ay, self.friction)
         return x, u, a
 
     def qss_eig(self, U: float, ax: float, ay: float) -> float:
         """Dominant eigenvalue of the QSS trim at (U, ax, ay) [1/s] (NaN if infeasible)."""
-        sol = self.fs.solve_point(U, ax, ay, self.lam)
+        sol = self.fs.solve_point(U, ax, ay, self.friction)
         if not sol.success:
             return float("nan")
-        _, x, u, a = self.fs.point_values(sol, U, ax, ay, self.lam)
-        A, _ = linearise_points(self.lin, x, u, a, self.lam)
+        _, x, u, a = self.fs.point_values(sol, U, ax, ay, self.friction)
+        A, _ = linearise_points(self.lin, x, u, a, self.friction)
         return float(dominant_eig(A)[0][0])
 
     def run(self, track, driver_settings, speed_target, duration: float, *,
@@ -181,7 +180,7 @@ class Simulator:
             U_tgt = float(speed_target(t, info["s"]))
             u_tb, _ = drv.throttle_brake(U_tgt, U, kappa, self.step)
             u = np.r_[delta, max(u_tb, 0.0), max(-u_tb, 0.0), self.diff_inputs]
-            pk = np.r_[u, self.lam]
+            pk = np.r_[u, self.friction]
             zk = np.asarray(self.G(zk, np.r_[xk, pk])).ravel()
             interrupt.check()  # a Ctrl-C that CasADi caught (lsd_ocp.interrupt)
             o = self.out(xk, zk, pk)
@@ -205,7 +204,7 @@ class Simulator:
         Xs, Z, Us = np.array(rec["x"]), np.array(rec["z"]), np.array(rec["u"])
         every = max(1, round(linearise_every / self.step))
         idx = np.arange(0, len(t), every)
-        A, _ = linearise_points(self.lin, Xs[idx, : self.n_x], Us[idx], Z[idx], self.lam)
+        A, _ = linearise_points(self.lin, Xs[idx, : self.n_x], Us[idx], Z[idx], self.friction)
         eig = dominant_eig(A)[0]
         res = SimResult(
             name=name, t=t, U=Xs[:, 0], V=Xs[:, 1], r=Xs[:, 2], omega=Xs[:, 3:7],
@@ -225,7 +224,7 @@ class Simulator:
         tc, cu, cax, cay, es, eq = [], [], [], [], [], []
         for tt in times:
             k = int(np.argmin(np.abs(res.t - tt)))
-            A, _ = linearise_points(self.lin, Xs[k, : self.n_x], Us[k], Z[k], self.lam)
+            A, _ = linearise_points(self.lin, Xs[k, : self.n_x], Us[k], Z[k], self.friction)
             U, ax, ay = float(res.U[k]), float(res.ax[k]), float(res.ay[k])
             tc.append(res.t[k])
             cu.append(U)

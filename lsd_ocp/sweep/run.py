@@ -4,8 +4,9 @@
   Dask cluster through ``distributed.Client(address).get_executor()`` (the ``lsd-ocp[dask]``
   extra); the same code drives all three.
 * :func:`run_batch` -- the task: evaluates a batch of points in a worker.  Models and solvers
-  are built in the worker and cached there (keyed by the config they come from; the transient
-  metric uses the per-process caches of :func:`lsd_ocp.jobs.lap_transient.solve_transient`);
+  are built in the worker and cached there, in the worker's :data:`lsd_ocp.cache.CACHE`
+  (keyed by the config they come from: GG solvers in namespace ``gg_solver``, tracks in
+  ``sweep``; the transient metric's OCP models and solvers in the ``ocp_*`` namespaces);
   only plain config data travels to the worker and only numbers and short texts come back.
   A transient solve that stops unconverged raises :class:`NotConverged`: the point is recorded
   as failed with IPOPT's status and iterations, never with an objective.
@@ -31,7 +32,6 @@ import re
 import socket
 import time
 import traceback
-from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
@@ -72,9 +72,6 @@ def check_scheduler_address(address: Any, *, what: str = "--scheduler") -> str:
                          f"(port 1-65535), got {address!r}")
     return text
 
-#: Solvers and tracks kept per worker process (least recently used dropped first).
-CACHE_SIZE = 4
-_CACHE: OrderedDict[tuple[str, str], Any] = OrderedDict()
 
 
 # ------------------------------------------------------------------------------------------
@@ -85,27 +82,11 @@ def _hash(data: Any) -> str:
 
 
 def _cached(kind: str, key_data: Any, build: Callable[[], Any]) -> Any:
-    key = (kind, _hash(key_data))
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-        return _CACHE[key]
-    value = build()
-    _CACHE[key] = value
-    while len(_CACHE) > CACHE_SIZE * 2:
-        _CACHE.popitem(last=False)
-    return value
+    """``build()``, kept per worker in :data:`lsd_ocp.cache.CACHE` (namespace ``sweep``, least
+    recently used dropped first) under ``kind`` and a hash of ``key_data``."""
+    from lsd_ocp.cache import CACHE
 
-
-def _gg_solver(car: Any, points: int) -> Any:
-    """The GG solver of ``car`` with ``points`` per envelope, built once per worker."""
-    from lsd_ocp.jobs.common import build_models
-    from lsd_ocp.qss.gg import GGSolver
-
-    def build() -> Any:
-        vm, tyre = build_models(car)
-        return GGSolver(vm, tyre, car.gg.model_copy(update={"points": points}))
-
-    return _cached("gg", [car.model_dump(mode="json"), points], build)
+    return CACHE.get_or_build("sweep", (kind, _hash(key_data)), build)
 
 
 def _track(cfg: Any) -> Any:
@@ -137,11 +118,12 @@ def _transient(cfg: Any, track: Any) -> dict[str, Any]:
 
     :func:`lsd_ocp.jobs.lap_transient.solve_transient` keeps the OCP model, the built IPOPT
     solver (one structure at a time) and the guess's GG-V map in the worker process, so the
-    points that differ only in NLP parameters (the road friction ``lambda_mu``) or in the
+    points that differ only in NLP parameters (the road ``friction``) or in the
     track's curvature reuse one solver.  Raises :class:`NotConverged` when IPOPT stops
     without converging.
     """
-    from lsd_ocp.jobs.lap_transient import resolve_mode, solve_transient
+    from lsd_ocp.ocp.strategy import resolve_mode
+    from lsd_ocp.ocp.strategy import solve_lap as solve_transient
 
     st = cfg.transient
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
@@ -180,13 +162,14 @@ def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
     solve that did not converge).
     """
     from lsd_ocp.config.car import CarConfig
+    from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
     kind = metric["type"]
     if kind == "gg_area":
         car = CarConfig.model_validate(car_data)
         speeds = metric.get("speeds") or list(car.gg.speeds)
-        ggv = _gg_solver(car, int(metric["points"])).compute(
-            speeds, lam=float(metric["friction"]), name=car.name)
+        ggv = ggv_map(car, friction=float(metric["friction"]), speeds=speeds,
+                      points=int(metric["points"]))
         sp, areas, out = _gg_outputs(ggv)
         if not all(math.isfinite(a) for a in areas):
             bad = [f"{s:g}" for s, a in zip(sp, areas, strict=True) if not math.isfinite(a)]
@@ -199,20 +182,13 @@ def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
     cfg = LapConfig.model_validate(track_data)
     track = _track(cfg)
     if kind == "qss_lap":
-        from lsd_ocp.jobs.lap import default_map_speeds
-        from lsd_ocp.qss.lap import qss_lap
-
         car = cfg.vehicle
-        speeds = metric.get("speeds") or cfg.qss.speeds or default_map_speeds(car)
+        speeds = metric.get("speeds") or cfg.qss.speeds or map_speeds(car)
         t0 = time.perf_counter()
-        ggv = _gg_solver(car, int(metric["points"])).compute(speeds, lam=cfg.friction,
-                                                             name=car.name)
+        ggv = ggv_map(car, friction=cfg.friction, speeds=speeds, points=int(metric["points"]))
         map_time = time.perf_counter() - t0
-        s, kappa = track.s, track.kappa
-        if track.closed:  # the last sample repeats the first
-            s, kappa = s[:-1], kappa[:-1]
-        lap = qss_lap(ggv.ggv_map(), s, kappa, closed=track.closed,
-                      v_start=cfg.qss.start_speed)
+        lap = lap_on_track(ggv, track.s, track.kappa, closed=track.closed,
+                           start_speed=cfg.qss.start_speed)
         sp, areas, out = _gg_outputs(ggv)
         out.update({"map_time": map_time, "points_outside_map": float(lap.outside_map),
                     "max_speed": float(max(lap.U))})
