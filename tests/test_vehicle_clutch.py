@@ -18,7 +18,8 @@ from conftest import CONFIGS, ROOT
 from lsd_ocp.config.differential import PlateConfig
 from lsd_ocp.config.handling import HandlingSettings
 from lsd_ocp.config.loader import load
-from lsd_ocp.jobs.common import build_models, load_car
+from lsd_ocp.jobs.common import load_car
+from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import phase_table
 

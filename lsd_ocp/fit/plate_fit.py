@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
+from lsd_ocp.cache import CACHE
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.models.plate import (
     PLATE_PARAM_NAMES,
@@ -356,15 +357,10 @@ class _Model:
         return v.ravel(), r.ravel(), Jc.reshape(n, -1), Jr.reshape(n, -1)
 
 
-_MODEL_CACHE: dict[Any, _Model] = {}
-
-
 def _model(base: PlateParams) -> _Model:
-    key = base.friction
-    hit = _MODEL_CACHE.get(key)
-    if hit is None:
-        hit = _MODEL_CACHE[key] = _Model(base)
-    return hit
+    """The residual model of ``base``'s clutch friction law, built once per law
+    (:data:`lsd_ocp.cache.CACHE`, namespace ``fit_model``)."""
+    return CACHE.get_or_build("fit_model", base.friction, lambda: _Model(base))
 
 
 def _gradient_per_face(base: PlateParams) -> float:
