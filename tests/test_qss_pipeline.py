@@ -89,3 +89,19 @@ def test_lap_on_a_closed_track_drops_the_repeated_sample(car):
     U_star = U[np.argmin(np.abs(U**2 / R - gmap.ay_peak(U)))]
     assert lap.U == pytest.approx(U_star, rel=5e-3)
     assert lap.lap_time == pytest.approx(2 * np.pi * R / U_star, rel=5e-3)
+
+
+def test_an_edited_tir_file_is_a_new_solver(tmp_path):
+    # an MF tyre's config holds only the .tir path: the solver key holds the file's numbers
+    tir = tmp_path / "t.tir"
+    tir.write_text((CONFIGS / "tyres" / "sample.tir").read_text())
+    yaml_path = tmp_path / "car.yaml"
+    yaml_path.write_text(
+        (CONFIGS / "rwd_touring_car.yaml").read_text()
+        .replace("tyre: tyres/racing_slick.yaml", f"tyre: {tir}")
+        .replace("differential: diffs/plate.yaml", f"differential: {CONFIGS}/diffs/plate.yaml"))
+    first = gg_solver(load_car(yaml_path).car, points=25)
+    assert gg_solver(load_car(yaml_path).car, points=25) is first
+    text = tir.read_text()
+    tir.write_text(text.replace("LMUY                     = 1 ", "LMUY                     = 0.9 "))
+    assert gg_solver(load_car(yaml_path).car, points=25) is not first

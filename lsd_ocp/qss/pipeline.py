@@ -51,9 +51,14 @@ def gg_settings(car: Any, *, points: int | None = None, settings: Any = None) ->
     return s if points is None else s.model_copy(update={"points": int(points)})
 
 
-def _solver_key(car: Any, settings: Any) -> tuple[str, str]:
-    # the speeds are an argument of every compute, not part of the solver
-    return car.model_dump_json(), settings.model_dump_json(exclude={"speeds"})
+def _solver_key(car: Any, settings: Any) -> tuple[str, str, str]:
+    """The car, its ``.tir`` numbers (an MF tyre's config holds only the file's path, so a
+    file edited between two loads is a different car) and the settings except the speeds
+    (an argument of every compute, not part of the solver)."""
+    tir = getattr(car.tyre, "tir_data", None)
+    tyre = "" if tir is None else repr(
+        (tir.family, tir.fnomin, sorted(tir.coefficients.items())))
+    return car.model_dump_json(), tyre, settings.model_dump_json(exclude={"speeds"})
 
 
 def gg_solver(car: Any, *, points: int | None = None, settings: Any = None) -> GGSolver:
