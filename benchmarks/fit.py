@@ -17,8 +17,9 @@ import time
 import numpy as np
 from _util import ROOT  # noqa: F401  (puts the repository on sys.path)
 
+from lsd_ocp.config.clutch import ClutchFriction
+from lsd_ocp.config.plate_params import PlateParams
 from lsd_ocp.fit.plate_fit import fit_plate, predict
-from lsd_ocp.models.plate import ClutchFriction, PlateParams
 
 
 def main() -> None:

@@ -149,7 +149,7 @@ def compute_diff_map(cfg: Any, T_in: Any = None, dw: Any = None) -> DiffMap:
 
     boundaries: dict[str, float] = {}
     if cfg.type in ("plate", "vcp"):
-        from lsd_ocp.models.plate import clutch_friction
+        from lsd_ocp.config.clutch import clutch_friction
 
         plate = cfg.plate_params() if cfg.type == "vcp" else cfg.params()
         # at the curves' slip speed (speed_load: at the reference load instead)

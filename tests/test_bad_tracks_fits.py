@@ -31,8 +31,8 @@ from conftest import ROOT, one_error, tree_hashes
 from lsd_ocp import results
 from lsd_ocp.cli import main
 from lsd_ocp.config.differential import PlateConfig
+from lsd_ocp.config.plate_params import PlateParams
 from lsd_ocp.fit.plate_fit import fit_plate, predict
-from lsd_ocp.models.plate import PlateParams
 from lsd_ocp.track import LENGTH_RANGE, MAX_COORDINATE
 
 TRACKS = ROOT / "tracks"

@@ -11,17 +11,13 @@ from click.testing import CliRunner
 
 from lsd_ocp import results
 from lsd_ocp.cli import main
+from lsd_ocp.config.clutch import VEHICLE_CLUTCH_RADII_MM, ClutchFriction
 from lsd_ocp.config.differential import PlateConfig
+from lsd_ocp.config.plate_params import PlateParams, ramp_gradient
 from lsd_ocp.errors import InputError
 from lsd_ocp.fit.extract import extract_cloud
 from lsd_ocp.fit.plate_fit import fit_plate, metrics, predict
 from lsd_ocp.jobs.fit import run_fit
-from lsd_ocp.models.plate import (
-    VEHICLE_CLUTCH_RADII_MM,
-    ClutchFriction,
-    PlateParams,
-    ramp_gradient,
-)
 
 #: The rig clutch (Table 3.1 geometry: R_rr from Table 3.7, radii backed out of Table 3.5), in m.
 RIG_CLUTCH = dict(ramp_contact_radius=0.04449, clutch_inner_radius=0.070,

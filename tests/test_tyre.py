@@ -604,12 +604,12 @@ def test_config_union_and_errors(tmp_path):
 
 
 def test_describe_rows():
-    rows = slick().describe()
+    rows = slick().describe() + T.peak_rows(slick())  # check lists the model's peaks after
     names = [r[0] for r in rows]
     assert "tyre.pKy1" in names and all(len(r) == 3 for r in rows)
     mu = dict((r[0], r[1]) for r in rows)["tyre.peak mu_y @ 3000 N"]
     assert mu == pytest.approx(slick().pDy1, abs=1e-4)  # = pDy1 at Fz = Fz0 (F.12)
-    rows = MFTyreConfig(model="mf", tir=SAMPLE).describe(peaks=False)
+    rows = MFTyreConfig(model="mf", tir=SAMPLE).describe()
     assert ("tyre.FNOMIN", 3800.0, "N") in rows
 
 

@@ -38,7 +38,7 @@ def _script():
 
 def _scale(path) -> float:
     """Clutch scale s of a shipped file: its radius factor K over the rig's (Eq 3.41)."""
-    from lsd_ocp.models.plate import clutch_radius_factor
+    from lsd_ocp.config.clutch import clutch_radius_factor
 
     p = load(path, PlateConfig)
     return (clutch_radius_factor(p.clutch_inner_radius_mm, p.clutch_outer_radius_mm)
@@ -57,10 +57,10 @@ def test_shipped_vehicle_files_share_one_clutch_and_the_rig_keeps_table_3_1():
 
 
 def test_package_constant_is_the_shipped_vehicle_clutch_and_the_scripts_scale():
-    """The fit's default clutch (lsd_ocp.models.plate, docs/fit.md) is vehicle_plate.yaml's,
+    """The fit's default clutch (lsd_ocp.config.clutch, docs/fit.md) is vehicle_plate.yaml's,
     both radii are the rig's (the schema defaults, Table 3.5) times the identified s to 0.01 mm,
     and the identification script starts from the same rig clutch."""
-    from lsd_ocp.models.plate import VEHICLE_CLUTCH_RADII_MM, VEHICLE_CLUTCH_SCALE
+    from lsd_ocp.config.clutch import VEHICLE_CLUTCH_RADII_MM, VEHICLE_CLUTCH_SCALE
 
     veh = load(CONFIGS / "diffs" / "vehicle_plate.yaml", PlateConfig)
     assert (veh.clutch_inner_radius_mm, veh.clutch_outer_radius_mm) == VEHICLE_CLUTCH_RADII_MM

@@ -10,7 +10,9 @@
 Values are SI unless the key carries a unit suffix (``_deg``, ``_rpm``, ``_bar``, ``_degC``,
 ``_mm``, ``_kSt``); properties without the suffix return SI.  Torques are the full left/right
 difference (``docs/differential.md``).  Each section's ``describe()`` lists the resolved SI
-parameters, including the derived ramp gradients, preload gradient and preload torques.
+parameters, including the derived ramp gradients, preload gradient and preload torques
+(values of the model equations, such as a coupling's torque, are
+:func:`lsd_ocp.models.differential.derived_rows`).
 """
 
 from __future__ import annotations
@@ -21,10 +23,24 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 
 from lsd_ocp.config._base import Bounded, BoundedInt, Bounds, StrictModel, field_error
-from lsd_ocp.models import plate as _plate
-from lsd_ocp.models.differential import LOCKED_CAPACITY, ActiveParams
-from lsd_ocp.models.plate import RPM, TABLE_3_2, ClutchFriction, PlateParams
-from lsd_ocp.models.viscous import KELVIN, ViscousParams
+from lsd_ocp.config.clutch import (
+    CLAMP_FORCE_FLOOR,
+    LOCKED_CAPACITY,
+    RPM,
+    SLIP_SPEED_FLOOR_RPM,
+    TABLE_3_2,
+    ActiveParams,
+    ClutchFriction,
+    clutch_friction,
+)
+from lsd_ocp.config.plate_params import (
+    PlateParams,
+    contact_angles,
+    negative_preload_from_clicks,
+    preload_from_clicks,
+    preload_gradient_from_geometry,
+)
+from lsd_ocp.config.viscous_params import KELVIN, ViscousParams
 
 __all__ = [
     "ActiveConfig",
@@ -94,11 +110,11 @@ class ClutchFrictionConfig(StrictModel):
     clamp_force_ref: Bounded(1.0, 1.0e6, "N") = Field(
         7000.0, description="reference clamp load F_cref of Eq 3.46 [N]")
     clamp_force_floor: Bounded(1e-3, 1.0e5, "N") = Field(
-        _plate.CLAMP_FORCE_FLOOR, description="load below which Eq 3.45 is held [N]")
+        CLAMP_FORCE_FLOOR, description="load below which Eq 3.45 is held [N]")
     reference_slip_speed_rpm: Bounded(0.1, 1.0e4, "rpm") = Field(
         40.0, description="slip speed at which preload torques in Nm are stated")
     slip_speed_floor_rpm: Bounded(1e-3, 1000.0, "rpm") = Field(
-        _plate.SLIP_SPEED_FLOOR_RPM,
+        SLIP_SPEED_FLOOR_RPM,
         description="slip speed below which Eq 3.44 is not extrapolated")
 
     @model_validator(mode="after")
@@ -112,7 +128,7 @@ class ClutchFrictionConfig(StrictModel):
         if self.model != "constant":
             fr = self.to_params()
             for n in (0.0, 1.0, 10.0, 100.0, 1000.0, 5000.0):
-                mu = float(_plate.clutch_friction(n * RPM, 1.0e4, fr))
+                mu = float(clutch_friction(n * RPM, 1.0e4, fr))
                 if not 0.0 < mu < 1.0:
                     key = self._changed_coefficient()
                     raise field_error(
@@ -255,8 +271,8 @@ class PinionMateGeometry(StrictModel):
         r_s = self.sphere_radius_mm * 1e-3
         r1 = self.contact_inner_radius_mm * 1e-3
         r2 = self.contact_outer_radius_mm * 1e-3
-        a1, a2 = _plate.contact_angles(r_s, r1, r2)
-        return float(_plate.preload_gradient_from_geometry(
+        a1, a2 = contact_angles(r_s, r1, r2)
+        return float(preload_gradient_from_geometry(
             self.pinion_mate_friction, r_s, a1, a2, r1, r2, self.pitch_diameter_mm * 1e-3,
             math.radians(self.pressure_angle_deg), math.radians(self.pitch_cone_angle_deg)))
 
@@ -394,7 +410,7 @@ class PlateConfig(StrictModel):
         pp = self.positive_preload
         if pp.torque is not None:
             return pp.torque
-        return float(_plate.preload_from_clicks(
+        return float(preload_from_clicks(
             pp.clicks, pp.clicks_total, pp.thread_pitch, pp.spring_stiffness,
             self.friction_faces, self.clutch_friction.to_params().mu_ref,
             self.clutch_inner_radius, self.clutch_outer_radius, pp.clicks_offset))
@@ -405,7 +421,7 @@ class PlateConfig(StrictModel):
         if npl.torque is not None:
             return npl.torque
         angle = self.ramp_angle_drive if side == "drive" else self.ramp_angle_coast
-        return float(_plate.negative_preload_from_clicks(
+        return float(negative_preload_from_clicks(
             npl.clicks, npl.clicks_total, npl.thread_pitch, npl.spring_stiffness,
             self.ramp_contact_radius, angle, self.ramp_friction))
 
@@ -528,8 +544,6 @@ class ViscousConfig(StrictModel):
 
     def describe(self) -> list[Row]:
         """(name, value, unit) rows of the resolved SI parameters for ``lsd-ocp check``."""
-        from lsd_ocp.models.viscous import vc_torque, vc_viscosity_temperature
-
         p = self.params()
         theta = p.operating_temperature
         return [
@@ -551,9 +565,6 @@ class ViscousConfig(StrictModel):
             ("inner_radius", p.inner_radius, "m"),
             ("outer_radius", p.outer_radius, "m"),
             ("operating_temperature", theta, "K"),
-            ("viscosity_at_operating_temperature", float(vc_viscosity_temperature(theta, p)),
-             "m^2/s"),
-            ("T_vc_at_50rpm", float(vc_torque(50.0 * RPM, theta, p)), "Nm"),
         ]
 
 
@@ -636,10 +647,7 @@ class ActiveConfig(StrictModel):
 
     def describe(self) -> list[Row]:
         """(name, value, unit) rows of the resolved SI parameters for ``lsd-ocp check``."""
-        from lsd_ocp.models.differential import active_capacity
-
         p = self.params()
-        ref = p.friction.reference_slip_speed
         return [
             ("type", "active", ""),
             ("piston_area", p.piston_area, "m^2"),
@@ -649,7 +657,6 @@ class ActiveConfig(StrictModel):
             ("clutch_friction.model", p.friction.model, ""),
             ("pressure_min", p.pressure_min, "Pa"),
             ("pressure_max", p.pressure_max, "Pa"),
-            ("T_cap_at_pressure_max", float(active_capacity(p.pressure_max, ref, p)), "Nm"),
         ]
 
 

@@ -96,9 +96,9 @@ class SimplifiedTyreConfig(StrictModel):
                     )
         return self
 
-    def describe(self, peaks: bool = True) -> list[Row]:
+    def describe(self) -> list[Row]:
         """(name, value, unit) rows for ``lsd-ocp check``; see :func:`describe_tyre`."""
-        return describe_tyre(self, peaks=peaks)
+        return describe_tyre(self)
 
 
 def _valid_scaling_names() -> str:
@@ -160,9 +160,9 @@ class MFTyreConfig(StrictModel):
             self._tir_data = read_tir(self.tir).with_scaling(self.scaling)
         return self._tir_data
 
-    def describe(self, peaks: bool = True) -> list[Row]:
+    def describe(self) -> list[Row]:
         """(name, value, unit) rows for ``lsd-ocp check``; see :func:`describe_tyre`."""
-        return describe_tyre(self, peaks=peaks)
+        return describe_tyre(self)
 
 
 def _tir_shorthand(v: Any) -> Any:
@@ -182,11 +182,11 @@ TyreConfig = Annotated[
 _UNITS_SIMPLIFIED = {"Fz0": "N", "pKy1": "1/rad"}
 
 
-def describe_tyre(cfg: SimplifiedTyreConfig | MFTyreConfig, peaks: bool = True) -> list[Row]:
+def describe_tyre(cfg: SimplifiedTyreConfig | MFTyreConfig) -> list[Row]:
     """Rows ``(name, value, unit)`` describing a tyre config, for ``lsd-ocp check``.
 
-    With ``peaks`` the pure-slip peak friction and its slip at 0.5, 1 and 2 times the nominal
-    load are appended (computed numerically by :func:`lsd_ocp.models.tyre.peak_values`).
+    ``check`` appends the pure-slip peak friction and its slip at 0.5, 1 and 2 times the
+    nominal load, values of the tyre model (:func:`lsd_ocp.models.tyre.peak_rows`).
     """
     rows: list[Row] = []
     if isinstance(cfg, SimplifiedTyreConfig):
@@ -194,7 +194,6 @@ def describe_tyre(cfg: SimplifiedTyreConfig | MFTyreConfig, peaks: bool = True) 
         for name in type(cfg).model_fields:
             if name != "model":
                 rows.append((f"tyre.{name}", getattr(cfg, name), _UNITS_SIMPLIFIED.get(name, "-")))
-        fz0 = cfg.Fz0
     else:
         data = cfg.tir_data
         rows += [
@@ -216,17 +215,4 @@ def describe_tyre(cfg: SimplifiedTyreConfig | MFTyreConfig, peaks: bool = True) 
         ]
         for name, value in cfg.scaling.items():
             rows.append((f"tyre.scaling.{name}", value, "-"))
-        fz0 = data.fnomin * data.coefficients["LFZO"]
-    if peaks:
-        from lsd_ocp.models.tyre import peak_values  # deferred: models import this module
-
-        for factor in (0.5, 1.0, 2.0):
-            pv = peak_values(cfg, factor * fz0)
-            fz = f"{factor * fz0:.0f} N"
-            rows += [
-                (f"tyre.peak mu_x @ {fz}", round(pv["mu_x"], 4), "-"),
-                (f"tyre.peak kappa @ {fz}", round(pv["kappa_peak"], 4), "-"),
-                (f"tyre.peak mu_y @ {fz}", round(pv["mu_y"], 4), "-"),
-                (f"tyre.peak alpha @ {fz}", round(pv["alpha_peak_deg"], 3), "deg"),
-            ]
     return rows

@@ -44,15 +44,15 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from lsd_ocp.cache import CACHE
-from lsd_ocp.models.differential import LOCK_THRESHOLD
-from lsd_ocp.models.plate import (
+from lsd_ocp.config.clutch import VEHICLE_CLUTCH_RADII_MM
+from lsd_ocp.config.plate_params import (
     PLATE_PARAM_NAMES,
-    VEHICLE_CLUTCH_RADII_MM,
     PlateParams,
-    plate_capacity_function,
     ramp_force_ratio,
     ramp_gradient,
 )
+from lsd_ocp.models.differential import LOCK_THRESHOLD
+from lsd_ocp.models.plate import plate_capacity_function
 from lsd_ocp.models.smooth import smooth_max, smooth_min
 
 __all__ = [

@@ -55,13 +55,14 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
     """(key path, value, unit) rows for every field of a validated config, recursively.
 
     A model that defines ``describe()`` (the tyre and differential sections do) contributes
-    its own rows instead, which include derived SI quantities.
+    its own rows instead, which include derived SI quantities, followed by the values of the
+    model equations for it (:func:`_model_rows`).
     """
     if hasattr(model, "describe") and callable(model.describe):
         last = prefix.rstrip(".").rsplit(".", 1)[-1] + "." if prefix else ""
         return [
             (f"{prefix}{n[len(last) :] if last and n.startswith(last) else n}", _fmt(v), u)
-            for n, v, u in model.describe()
+            for n, v, u in [*model.describe(), *_model_rows(model)]
         ]
     rows: list[Row] = []
     for name, field in type(model).model_fields.items():
@@ -76,6 +77,21 @@ def describe_model(model: BaseModel, prefix: str = "") -> list[Row]:
         else:
             rows.append((key, _fmt(value), _unit_of(name, field)))
     return rows
+
+
+def _model_rows(model: BaseModel) -> list[tuple[str, Any, str]]:
+    """Rows computed with the models for a section that has ``describe()`` (the configs do not
+    import the models): a tyre's pure-slip peaks, a viscous coupling's torque, an active
+    clutch's capacity."""
+    from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig
+
+    if isinstance(model, SimplifiedTyreConfig | MFTyreConfig):
+        from lsd_ocp.models.tyre import peak_rows
+
+        return peak_rows(model)
+    from lsd_ocp.models.differential import derived_rows
+
+    return derived_rows(model) if hasattr(model, "type") else []
 
 
 def check_config(path: str | Path) -> tuple[str, list[Row]]:

@@ -22,6 +22,7 @@ import yaml
 from pydantic import ValidationError
 
 from lsd_ocp import results
+from lsd_ocp.config.clutch import VEHICLE_CLUTCH_RADII_MM
 from lsd_ocp.errors import InputError
 from lsd_ocp.fit.extract import (
     T_LOCK_CONVENTION,
@@ -42,7 +43,6 @@ from lsd_ocp.fit.plate_fit import (
 )
 from lsd_ocp.fit.plots import plot_fit
 from lsd_ocp.jobs.common import check_outputs
-from lsd_ocp.models.plate import VEHICLE_CLUTCH_RADII_MM
 
 __all__ = ["FitJob", "run_fit"]
 
@@ -111,7 +111,7 @@ def _base_config(cloud: Cloud) -> dict[str, Any]:
     lap) gives its own plate's geometry and friction: the fitted plate is the same unit.  Any
     other source (an active clutch, the optimal, open or locked lap of a car whatever its
     differential file) gets the vehicle differential's clutch radii
-    (:data:`~lsd_ocp.models.plate.VEHICLE_CLUTCH_RADII_MM`, issue 20) and the lsd-ocp defaults
+    (:data:`~lsd_ocp.config.clutch.VEHICLE_CLUTCH_RADII_MM`, issue 20) and the lsd-ocp defaults
     for the rest; an active clutch still gives its friction law.
     """
     base = _generic_base()

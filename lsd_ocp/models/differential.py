@@ -1,10 +1,12 @@
 """Differential models: open, locked, plate (Salisbury), viscous coupling, VCP and active.
 
 Entry point of the differential physics (thesis Chapter 3, Sec 4.1.6-4.1.7, Sec 5.7).  The
-plate and viscous laws live in :mod:`lsd_ocp.models.plate` and :mod:`lsd_ocp.models.viscous`
-and are re-exported here; this module adds the clutch law, the active clutch, the thesis
-converters and the factory :func:`build_differential`, which wraps a configured differential
-once in a :class:`casadi.Function` named ``"diff"``::
+plate and viscous laws live in :mod:`lsd_ocp.models.plate` and :mod:`lsd_ocp.models.viscous`,
+their parameters in :mod:`lsd_ocp.config.clutch`, :mod:`lsd_ocp.config.plate_params` and
+:mod:`lsd_ocp.config.viscous_params`, and all are re-exported here; this module adds the clutch
+law, the active clutch, the thesis converters, the model values ``lsd-ocp check`` lists
+(:func:`derived_rows`) and the factory :func:`build_differential`, which wraps a configured
+differential once in a :class:`casadi.Function` named ``"diff"``::
 
     T_bias, T_cap, xdot = diff(T_in, dw, x, u)
 
@@ -28,42 +30,47 @@ set-valued law beside it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from lsd_ocp.models.plate import (
+from lsd_ocp.config.clutch import (
     CLAMP_FORCE_FLOOR,
-    EPS_PLATE,
-    EPS_T_IN,
-    PLATE_PARAM_NAMES,
+    LOCKED_CAPACITY,
     RPM,
     SLIP_SPEED_FLOOR_RPM,
     TABLE_3_2,
+    ActiveParams,
     ClutchFriction,
-    PlateParams,
     clutch_friction,
     clutch_friction_exact,
     clutch_radius_factor,
+)
+from lsd_ocp.config.plate_params import (
+    PLATE_PARAM_NAMES,
+    PlateParams,
     contact_angles,
     negative_preload_from_clicks,
-    plate_capacity,
-    plate_capacity_exact,
-    plate_capacity_function,
-    plate_locking_curve,
-    plate_locking_curve_exact,
     preload_from_clicks,
     preload_gradient_from_geometry,
     ramp_force_ratio,
     ramp_gradient,
     transition_geometry,
 )
+from lsd_ocp.config.viscous_params import KELVIN, ViscousParams
+from lsd_ocp.models.plate import (
+    EPS_PLATE,
+    EPS_T_IN,
+    plate_capacity,
+    plate_capacity_exact,
+    plate_capacity_function,
+    plate_locking_curve,
+    plate_locking_curve_exact,
+)
 from lsd_ocp.models.smooth import EPS_DW
 from lsd_ocp.models.viscous import (
-    KELVIN,
-    ViscousParams,
     vc_critical_shear_rate,
     vc_effective_radius,
     vc_shear_rate,
@@ -101,6 +108,7 @@ __all__ = [
     "contact_angles",
     "coulomb_bias",
     "coulomb_bias_exact",
+    "derived_rows",
     "from_thesis_ch7",
     "is_locked_state",
     "negative_preload_from_clicks",
@@ -125,9 +133,6 @@ __all__ = [
     "vc_viscosity_temperature",
 ]
 
-#: Capacity of the stiff "locked" clutch law, Nm: 30x the largest bias a touring car's tyres
-#: can demand (a few kNm), so |dw| = EPS_DW atanh(T_bias / 1e5) stays below 2e-3 rad/s.
-LOCKED_CAPACITY = 1.0e5
 #: |dw| below which a clutch is reported as locked, rad/s (thesis Sec 4.1.7, Sec 7.2.1).
 LOCK_THRESHOLD = 0.1
 #: Input names of the ``diff`` Function.
@@ -193,33 +198,6 @@ def from_thesis_ch7(T_ch7: Any) -> Any:
 # --------------------------------------------------------------------------------------------
 # Active clutch, Eq 5.18
 # --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ActiveParams:
-    """Resolved SI parameters of a hydraulically actuated clutch (thesis Sec 5.7).
-
-    Attributes
-    ----------
-    piston_area : float
-        Hydraulic piston area H_a [m^2].
-    friction_faces : float
-        Number of friction faces z_f [1].
-    clutch_inner_radius, clutch_outer_radius : float
-        r_c1, r_c2 [m].
-    friction : ClutchFriction
-        Clutch friction law (the clamp load is ``p H_a``).
-    pressure_min, pressure_max : float
-        Bounds of the clutch pressure [Pa] (0 and 200 bar, Eq 5.20).
-    """
-
-    piston_area: float = 1.5e-3
-    friction_faces: float = 12.0
-    clutch_inner_radius: float = 0.070
-    clutch_outer_radius: float = 0.0894
-    friction: ClutchFriction = field(default_factory=ClutchFriction)
-    pressure_min: float = 0.0
-    pressure_max: float = 200.0e5
-
-
 def active_capacity(p: Any, dw: Any, params: ActiveParams) -> Any:
     """Capacity of the pressure-actuated clutch, Eq 5.18 (corrected) [Nm].
 
@@ -240,6 +218,34 @@ def active_capacity(p: Any, dw: Any, params: ActiveParams) -> Any:
     mu = clutch_friction(dw, F, params.friction)
     K = clutch_radius_factor(params.clutch_inner_radius, params.clutch_outer_radius)
     return 2.0 / 3.0 * F * params.friction_faces * mu * K
+
+
+def derived_rows(cfg: Any) -> list[tuple[str, float, str]]:
+    """(name, value, unit) rows of model values that ``lsd-ocp check`` lists after a
+    differential section's own ``describe()`` rows: for a viscous coupling the viscosity at
+    its operating temperature (Eq 3.56) and the torque at 50 rpm (Eq 3.66), for the active
+    clutch its capacity at the highest pressure (Eq 5.18); none for the other types.
+
+    Parameters
+    ----------
+    cfg : DiffConfig
+        A validated ``differential:`` section (a VCP's rows are its coupling's, ``viscous.``).
+    """
+    if cfg.type == "vcp":
+        return [(f"viscous.{n}", v, u) for n, v, u in derived_rows(cfg.viscous)]
+    if cfg.type == "viscous":
+        p = cfg.params()
+        theta = p.operating_temperature
+        return [
+            ("viscosity_at_operating_temperature", float(vc_viscosity_temperature(theta, p)),
+             "m^2/s"),
+            ("T_vc_at_50rpm", float(vc_torque(50.0 * RPM, theta, p)), "Nm"),
+        ]
+    if cfg.type == "active":
+        p = cfg.params()
+        ref = p.friction.reference_slip_speed
+        return [("T_cap_at_pressure_max", float(active_capacity(p.pressure_max, ref, p)), "Nm")]
+    return []
 
 
 # --------------------------------------------------------------------------------------------

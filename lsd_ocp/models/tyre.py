@@ -49,9 +49,9 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from lsd_ocp.config.tir import TirData
 from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig
 from lsd_ocp.models import smooth as sm
-from lsd_ocp.config.tir import TirData
 
 __all__ = [
     "A_MU",
@@ -67,6 +67,7 @@ __all__ = [
     "magic_formula",
     "mf_file_frame",
     "mf_forces",
+    "peak_rows",
     "peak_values",
     "simplified_forces",
     "tyre_forces",
@@ -534,3 +535,28 @@ def peak_values(
         "mu_y_neg": muyn, "alpha_peak_neg": an,
         "Kx": kx, "Ky": ky,
     }  # fmt: skip
+
+
+def peak_rows(cfg: Any) -> list[tuple[str, float, str]]:
+    """(name, value, unit) rows of the pure-slip peaks at 0.5, 1 and 2 times the nominal load,
+    which ``lsd-ocp check`` lists after a tyre section's own rows (:func:`peak_values`: peak
+    mu_x and its kappa, peak mu_y and its slip angle in degrees).
+
+    Parameters
+    ----------
+    cfg : a tyre config or params (see :func:`tyre_params`); the nominal load is ``Fz0`` of
+        the simplified model or ``FNOMIN * LFZO`` of a ``.tir`` file.
+    """
+    p = tyre_params(cfg)
+    fz0 = p.Fz0 if isinstance(p, SimplifiedParams) else p.fz0
+    rows: list[tuple[str, float, str]] = []
+    for factor in (0.5, 1.0, 2.0):
+        pv = peak_values(cfg, factor * fz0)
+        fz = f"{factor * fz0:.0f} N"
+        rows += [
+            (f"tyre.peak mu_x @ {fz}", round(pv["mu_x"], 4), "-"),
+            (f"tyre.peak kappa @ {fz}", round(pv["kappa_peak"], 4), "-"),
+            (f"tyre.peak mu_y @ {fz}", round(pv["mu_y"], 4), "-"),
+            (f"tyre.peak alpha @ {fz}", round(pv["alpha_peak_deg"], 3), "deg"),
+        ]
+    return rows
