@@ -2,8 +2,11 @@
 
 Use :func:`load_car` for a car file and :func:`load_diff` for a differential file; both raise
 :class:`lsd_ocp.errors.ConfigError` with one line per problem.  The schema lives in the
-submodules ``vehicle``, ``tyre``, ``differential``, ``track`` and ``car``; the loader in
-``loader``.  (Imports are deferred so that each submodule can be imported on its own.)
+submodules ``vehicle``, ``tyre``, ``differential``, ``track``, ``car`` and ``sweep``; the loader
+in ``loader``, the ``.tir`` reader in ``tir``, dotted key paths in ``overrides``, and the SI
+parameter records the models take (with their static algebra) in ``clutch``, ``plate_params``
+and ``viscous_params``.  Nothing here imports the models or anything above them.  (Imports are
+deferred so that each submodule can be imported on its own.)
 """
 
 from __future__ import annotations
