@@ -5,7 +5,15 @@ The package is organised as
 * :mod:`lsd_ocp.config`  -- YAML -> validated, typed parameters (the only place YAML is read);
 * :mod:`lsd_ocp.models`  -- symbolic CasADi models (tyre, differential, vehicle), pure functions
   of symbols wrapped once as :class:`casadi.Function` objects;
+* :mod:`lsd_ocp.qss`, :mod:`lsd_ocp.ocp` -- the problems: QSS envelopes and laps, and the
+  transient minimum-time OCP;
+* :mod:`lsd_ocp.api`     -- the study API (cars, tracks, ``ggv``, ``qss_lap``, ``min_time_lap``,
+  ``fit_passive``, ``simulate``, ``sweep``, ``load``), re-exported here;
 * :mod:`lsd_ocp.cli`     -- the ``lsd-ocp`` command line (parse, call, report).
+
+The layers and where each cache lives are in ``docs/architecture.md``; the API in
+``docs/api.md``.  ``import lsd_ocp`` stays light: the API is imported on first use of one of
+its names.
 """
 
 from __future__ import annotations
@@ -20,3 +28,31 @@ from lsd_ocp._version import __version__ as __version__
 # behaviour identical on every CasADi version we support.
 if hasattr(_ca.GlobalOptions, "setNumpyMode"):
     _ca.GlobalOptions.setNumpyMode(-1)
+
+#: The names of :mod:`lsd_ocp.api` re-exported here (imported on first use).
+_API = ("Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "InputError", "Lap",
+        "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation", "SolverError", "SweepResult",
+        "Track", "diff_map", "fit_passive", "ggv", "load", "min_time_lap", "phases", "qss_lap",
+        "simulate", "sweep")
+
+__all__ = ["__version__", "clear_cache", *_API]
+
+
+def clear_cache(namespace: str | None = None) -> None:
+    """Forget the built models, compiled solvers and kept solutions of this process
+    (everything, or one namespace of :data:`lsd_ocp.cache.CACHE`)."""
+    from lsd_ocp.cache import clear
+
+    clear(namespace)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from lsd_ocp import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'lsd_ocp' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API])
