@@ -479,7 +479,7 @@ def gg(
 @_report_errors
 def sim(manoeuvre: Path, output: Path | None) -> None:
     """Closed-loop time simulation of the 7-DOF model (preview-steer driver, Eq 4.47-4.50)."""
-    from lsd_ocp.jobs.handling import run_sim
+    from lsd_ocp.jobs.sim import run_sim
 
     result = run_sim(manoeuvre, output=output)
     click.echo(result.table)

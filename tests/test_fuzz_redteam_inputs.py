@@ -15,7 +15,7 @@ Classes:
   moves the centreline off the road (``source.smoothing: 1000``).
 * Default output names: a config ``name`` is free text; the file stem made from it never
   leaves ``results/`` (``../../x``, ``/abs/x`` wrote outside the working directory).
-* ``sim`` run length: more than ``jobs.handling.MAX_SIM_STEPS`` driver steps is refused
+* ``sim`` run length: more than ``api.sim.MAX_SIM_STEPS`` driver steps is refused
   before any work (``sim.duration: 1e5`` at ``sim.step: 1e-5`` would run for days), and so are
   ``sim.check_times`` after the end of the run (accepted silently).
 * Sweeps: more than ``config.sweep.MAX_POINTS`` points is refused before any point is built
@@ -40,7 +40,7 @@ from lsd_ocp import track as track_mod
 from lsd_ocp.cli import main
 from lsd_ocp.config import sweep as sweep_spec
 from lsd_ocp.jobs import common
-from lsd_ocp.jobs.handling import MAX_SIM_STEPS
+from lsd_ocp.api.sim import MAX_SIM_STEPS
 
 CAR = ROOT / "configs" / "rwd_touring_car.yaml"
 CSV = ROOT / "tracks" / "data" / "BrandsHatch.csv"

@@ -18,7 +18,7 @@ from lsd_ocp.config.manoeuvre import DriverSettings, Manoeuvre
 from lsd_ocp.config.track import SegmentsSource
 from lsd_ocp.errors import ConfigError, InputError
 from lsd_ocp.jobs.common import load_car
-from lsd_ocp.jobs.handling import load_manoeuvre, run_sim
+from lsd_ocp.jobs.sim import load_manoeuvre, run_sim
 from lsd_ocp.sim import Simulator, slip_saturation
 
 MAN = ROOT / "tracks" / "manoeuvres"

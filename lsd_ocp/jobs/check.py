@@ -136,7 +136,7 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
 
             check_mesh_step(path, track, cfg.transient)
     if kind == "manoeuvre":  # what `sim` refuses before its run: run length, path geometry
-        from lsd_ocp.jobs.handling import check_manoeuvre
+        from lsd_ocp.api.sim import check_manoeuvre
 
         track = check_manoeuvre(path, cfg)
         rows.append(("derived.path_length", _fmt(float(track.length)), "m"))

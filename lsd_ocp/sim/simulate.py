@@ -66,6 +66,12 @@ class SimResult:
     check_ay: np.ndarray = field(default_factory=lambda: np.zeros(0))
     eig_sim: np.ndarray = field(default_factory=lambda: np.zeros(0))
     eig_qss: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: ``"ok"`` (ran to the end), ``"left_path"`` (the car left the path or stalled) or
+    #: ``"integrator_failed"`` (the DAE integrator stopped); the last two only with
+    #: ``Simulator.run(..., stop_on_failure=True)``, which returns the run up to the stop.
+    status: str = "ok"
+    #: One line saying why the run stopped early ("" for ``"ok"``).
+    message: str = ""
 
     UNITS: ClassVar[dict[str, str]] = {
         "t": "s", "U": "m/s", "V": "m/s", "r": "rad/s", "omega": "rad/s", "X": "m", "Y": "m",
@@ -148,7 +154,8 @@ class Simulator:
 
     def run(self, track, driver_settings, speed_target, duration: float, *,
             start_speed: float, linearise_every: float = 0.1,
-            check_times: list[float] | None = None, name: str = "sim") -> SimResult:
+            check_times: list[float] | None = None, name: str = "sim",
+            stop_on_failure: bool = False) -> SimResult:
         """Integrate from a trimmed start at ``start_speed`` on the path's start.
 
         The trim is the QSS state at ax = 0 and ay = U^2 kappa(0); the driver's integral is
@@ -156,7 +163,9 @@ class Simulator:
 
         ``speed_target(t, s)`` gives the target speed [m/s] at time t [s] and path distance s
         [m].  The run stops early (InputError) if the car leaves the road by more than 20 m
-        or its speed falls below 2 m/s.
+        or its speed falls below 2 m/s; with ``stop_on_failure`` it returns the run up to that
+        sample instead, flagged in :attr:`SimResult.status` and :attr:`SimResult.message` (as
+        also when the DAE integrator fails), and the check times after the stop are left out.
         """
         path = PathFollower(track)
         ch = self.car.vehicle
@@ -169,6 +178,7 @@ class Simulator:
         if driver_settings.speed_ki > 0:
             drv.integral = (u_t[1] - u_t[2]) / driver_settings.speed_ki
         n = round(duration / self.step)
+        status, message = "ok", ""
         rec: dict[str, list] = {k: [] for k in (
             "t", "x", "z", "u", "U_target", "e_lat", "offset", "s", "kappa", "T_bias", "N_diff",
             "u_tb")}
@@ -193,11 +203,24 @@ class Simulator:
                              ("N_diff", float(o[4])), ("u_tb", u_tb)):
                 rec[key].append(val)
             if abs(info["offset"]) > 20.0 or U < 2.0:
-                raise InputError(f"sim {name}: the car left the path at t = {t:.2f} s "
-                                 f"(offset {info['offset']:.1f} m, U = {U:.1f} m/s)")
+                message = (f"sim {name}: the car left the path at t = {t:.2f} s "
+                           f"(offset {info['offset']:.1f} m, U = {U:.1f} m/s)")
+                if not stop_on_failure:
+                    raise InputError(message)
+                status = "left_path"
+                break
             if k == n:
                 break
-            res = self.F(x0=xk, z0=zk, p=pk)
+            try:
+                res = self.F(x0=xk, z0=zk, p=pk)
+            except RuntimeError as exc:
+                if not stop_on_failure:
+                    raise
+                why = str(exc).strip().splitlines()
+                message = (f"sim {name}: the DAE integrator failed at t = {t:.2f} s"
+                           + (f" ({why[-1].strip()})" if why else ""))
+                status = "integrator_failed"
+                break
             xk = np.asarray(res["xf"]).ravel()
             zk = np.asarray(res["zf"]).ravel()
         t = np.array(rec["t"])
@@ -213,8 +236,11 @@ class Simulator:
             U_target=np.array(rec["U_target"]), e_lat=np.array(rec["e_lat"]),
             offset=np.array(rec["offset"]), s=np.array(rec["s"]), kappa=np.array(rec["kappa"]),
             T_bias=np.array(rec["T_bias"]),
-            N_diff=np.array(rec["N_diff"]), t_lin=t[idx], eig_max=eig,
+            N_diff=np.array(rec["N_diff"]), t_lin=t[idx], eig_max=eig, status=status,
+            message=message,
         )
+        if status != "ok":
+            check_times = [tt for tt in check_times or [] if tt <= t[-1]]
         if check_times:
             self.check(res, check_times, Xs, Us, Z)
         return res
