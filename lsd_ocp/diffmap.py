@@ -4,9 +4,9 @@
 (:func:`lsd_ocp.models.differential.build_differential`, ``dynamic=False``) over an
 input-torque x differential-speed grid, as in thesis Figs 3.8 and 3.22, and the locking torque
 against the input-torque magnitude for the drive and coast ramps at the rig's 40 rpm, as in
-Fig 3.2, with the regime boundaries t_p1, t_p2 of plate types.  :func:`plot_diff_map` draws
-both.  The CLI command and the HDF5 writer live elsewhere (``lsd_ocp.jobs.diff_map``); they
-use :meth:`DiffMap.arrays` and :meth:`DiffMap.attrs`.
+Fig 3.2, with the regime boundaries t_p1, t_p2 of plate types.  :func:`make_diff_map_figure`
+draws both (and writes nothing).  The study API's result (:mod:`lsd_ocp.api.diffmap`) writes
+the HDF5 and PNG from :meth:`DiffMap.arrays` and :meth:`DiffMap.attrs`.
 
 Torques are lsd-ocp's full left/right difference (``docs/differential.md``).
 """
@@ -14,14 +14,14 @@ Torques are lsd-ocp's full left/right difference (``docs/differential.md``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lsd_ocp.models.differential import RPM, build_differential
 
-__all__ = ["DEFAULT_DW", "DEFAULT_T_IN", "DiffMap", "compute_diff_map", "plot_diff_map"]
+__all__ = ["DEFAULT_DW", "DEFAULT_T_IN", "SAVEFIG", "DiffMap", "compute_diff_map",
+           "make_diff_map_figure"]
 
 #: Default input-torque axis [Nm] (drive > 0, coast < 0).
 DEFAULT_T_IN = np.linspace(-1500.0, 1500.0, 121)
@@ -29,6 +29,8 @@ DEFAULT_T_IN = np.linspace(-1500.0, 1500.0, 121)
 DEFAULT_DW = np.linspace(0.0, 100.0 * RPM, 51)
 #: Differential speed of the T_lock - T_in curves [rad/s] (the 40 rpm of the rig tests).
 CURVE_DW = 40.0 * RPM
+#: ``savefig`` options of the ``diff-map`` PNG.
+SAVEFIG = {"dpi": 110}
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,22 +173,21 @@ def compute_diff_map(cfg: Any, T_in: Any = None, dw: Any = None) -> DiffMap:
     )
 
 
-def plot_diff_map(diff_map: DiffMap, png_path: str | Path) -> Path:
-    """Filled contour of T_lock over (T_in, dw) and the T_lock - |T_in| curves, to a PNG.
+def make_diff_map_figure(diff_map: DiffMap) -> Any:
+    """Filled contour of T_lock over (T_in, dw) and the T_lock - |T_in| curves (Figs 3.8 /
+    3.22 and 3.2); nothing is written (save with :data:`SAVEFIG`).
 
-    Uses matplotlib's Agg canvas directly (no global backend change).
+    Uses matplotlib's Agg canvas directly (no global backend change, no pyplot state).
 
     Parameters
     ----------
     diff_map : DiffMap
         Result of :func:`compute_diff_map`.
-    png_path : str or Path
-        Output file.
 
     Returns
     -------
-    Path
-        The file written.
+    matplotlib.figure.Figure
+        The two-panel figure.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -219,8 +220,4 @@ def plot_diff_map(diff_map: DiffMap, png_path: str | Path) -> Path:
     ax2.set_title(f"at {m.dw_curve / RPM:.0f} rpm differential speed")
     ax2.grid(True, alpha=0.3)
     ax2.legend(fontsize=8, loc="upper left")
-    path = Path(png_path)
-    from lsd_ocp.results import save_figure  # atomic; staged with the run's HDF5
-
-    save_figure(fig, path, dpi=110)
-    return path
+    return fig

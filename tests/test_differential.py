@@ -18,10 +18,11 @@ from scipy.integrate import quad
 
 from lsd_ocp.config.differential import DiffConfig, PlateConfig
 from lsd_ocp.config.loader import load
-from lsd_ocp.diffmap import compute_diff_map, plot_diff_map
+from lsd_ocp.diffmap import SAVEFIG, compute_diff_map, make_diff_map_figure
 from lsd_ocp.errors import ConfigError
 from lsd_ocp.models import differential as D
 from lsd_ocp.models.differential import RPM
+from lsd_ocp.results import save_figure
 
 ROOT = Path(__file__).resolve().parents[1]
 DIFFS = ROOT / "configs" / "diffs"
@@ -582,7 +583,7 @@ def test_diff_map_arrays_and_plot(tmp_path):
     assert dm.T_lock[0, 1] == pytest.approx(dm.T_lock_coast[i_drive])
     attrs = dm.attrs()
     assert attrs["kind"] == "vcp" and attrs["t_p1_drive"] < attrs["t_p2_drive"]
-    png = plot_diff_map(dm, tmp_path / "map.png")
+    png = save_figure(make_diff_map_figure(dm), tmp_path / "map.png", **SAVEFIG)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     act = compute_diff_map(cfg_of("active"), T_in=np.array([0.0]), dw=np.array([40 * RPM]))
     assert act.attrs()["pressure"] == pytest.approx(200e5)
