@@ -1,15 +1,19 @@
-"""Running sweep points on a :class:`concurrent.futures.Executor`.
+"""The sweep engine: running sweep points on a :class:`concurrent.futures.Executor`.
+
+The engine knows nothing of the metrics: it runs an ``evaluate(metric, car_data, track_data)``
+function it is given (the API's :func:`lsd_ocp.api.sweep.evaluate_point`; module-level, so it
+pickles by name to the workers).
 
 * :func:`make_executor` -- in-process (one worker), a process pool (default: all cores), or a
   Dask cluster through ``distributed.Client(address).get_executor()`` (the ``lsd-ocp[dask]``
   extra); the same code drives all three.
 * :func:`run_batch` -- the task: evaluates a batch of points in a worker.  Models and solvers
-  are built in the worker and cached there, in the worker's :data:`lsd_ocp.cache.CACHE`
-  (keyed by the config they come from: GG solvers in namespace ``gg_solver``, tracks in
-  ``sweep``; the transient metric's OCP models and solvers in the ``ocp_*`` namespaces);
-  only plain config data travels to the worker and only numbers and short texts come back.
-  A transient solve that stops unconverged raises :class:`NotConverged`: the point is recorded
-  as failed with IPOPT's status and iterations, never with an objective.
+  are built in the worker and cached there, in the worker's :data:`lsd_ocp.cache.CACHE`, so a
+  worker builds each solver once; only plain config data travels to the worker and only
+  numbers and short texts come back.  An evaluation that raises :class:`NotConverged` (a
+  solve that stopped unconverged) is recorded as failed with the outputs it carries (IPOPT's
+  status and iterations), never with an objective; any other exception as failed with its
+  reason.
 * :func:`execute` -- submits batches with a bounded number in flight, records every point as
   it arrives (a point that raises is recorded as failed with its reason and the sweep goes
   on), updates the progress bar, and on an interrupt cancels what has not started.
@@ -23,9 +27,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import datetime as _dt
-import hashlib
-import json
-import math
 import multiprocessing
 import os
 import re
@@ -35,17 +36,16 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-import numpy as np
-
 from lsd_ocp.errors import InputError, SolverError
 from lsd_ocp.sweep.store import DONE, FAILED, PointRecord
 
 __all__ = [
+    "Evaluate",
     "NotConverged",
     "SerialExecutor",
     "Task",
     "batches",
-    "evaluate_point",
+    "check_scheduler_address",
     "execute",
     "make_executor",
     "run_batch",
@@ -77,28 +77,9 @@ def check_scheduler_address(address: Any, *, what: str = "--scheduler") -> str:
 # ------------------------------------------------------------------------------------------
 # worker side
 # ------------------------------------------------------------------------------------------
-def _hash(data: Any) -> str:
-    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
-
-
-def _cached(kind: str, key_data: Any, build: Callable[[], Any]) -> Any:
-    """``build()``, kept per worker in :data:`lsd_ocp.cache.CACHE` (namespace ``sweep``, least
-    recently used dropped first) under ``kind`` and a hash of ``key_data``."""
-    from lsd_ocp.cache import CACHE
-
-    return CACHE.get_or_build("sweep", (kind, _hash(key_data)), build)
-
-
-def _track(cfg: Any) -> Any:
-    return _cached("track", [cfg.name, cfg.source.model_dump(mode="json")],
-                   lambda: cfg.source.build(cfg.name))
-
-
-def _gg_outputs(ggv: Any) -> tuple[list[float], list[float], dict[str, float]]:
-    rows = ggv.summary()
-    speeds = [float(r["speed"]) for r in rows]
-    areas = [float(r["area"]) for r in rows]
-    return speeds, areas, {"gg_unconverged": float(ggv.n_failed)}
+#: ``evaluate(metric, car_data, track_data) -> {"objective", "outputs", "speeds", "gg_area"
+#: [, "info"]}``: computes one point (a module-level function, so that it pickles by name).
+Evaluate = Callable[[dict[str, Any], dict[str, Any], dict[str, Any] | None], dict[str, Any]]
 
 
 class NotConverged(SolverError):
@@ -109,94 +90,6 @@ class NotConverged(SolverError):
         super().__init__(message)
         self.outputs = outputs
         self.info = info
-
-
-def _transient(cfg: Any, track: Any) -> dict[str, Any]:
-    """The transient metric: minimum time of the Ch. 7 OCP of ``cfg`` (a ``LapConfig``) on
-    ``track``, with the settings of ``cfg.transient`` (the sweep's ``metric.settings`` folded
-    into the track file's section, see :func:`lsd_ocp.sweep.spec.load_sweep`).
-
-    :func:`lsd_ocp.jobs.lap_transient.solve_transient` keeps the OCP model, the built IPOPT
-    solver (one structure at a time) and the guess's GG-V map in the worker process, so the
-    points that differ only in NLP parameters (the road ``friction``) or in the
-    track's curvature reuse one solver.  Raises :class:`NotConverged` when IPOPT stops
-    without converging.
-    """
-    from lsd_ocp.ocp.strategy import resolve_mode
-    from lsd_ocp.ocp.strategy import solve_lap as solve_transient
-
-    st = cfg.transient
-    mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-    result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
-                                                  friction=cfg.friction)
-    attrs = getattr(result, "attrs", {}) or {}
-    speed = np.asarray(result["speed"], dtype=float)
-    outputs = {
-        "converged": float(bool(result.converged)),
-        "iterations": float(result.iterations),
-        "solve_time": float(result.solve_time),
-        "build_time": float(build_time),
-        "solver_build_time": float(attrs.get("solver_build_time", math.nan)),
-        "n_variables": float(problem.n_variables),
-        "mesh_step": float(attrs.get("mesh_step", math.nan)),
-        "min_speed": float(np.min(speed)),
-        "max_speed": float(np.max(speed)),
-    }
-    info = {"ipopt_status": str(result.ipopt_status), "mode": mode}
-    if attrs.get("derivatives"):  # the evaluation back end (jit / virtual / expand)
-        info["derivatives"] = str(attrs["derivatives"])
-    if not result.converged:
-        outputs["unconverged_time"] = float(result.lap_time)
-        raise NotConverged(f"IPOPT did not converge ({result.ipopt_status}, "
-                           f"{result.iterations} iterations, {mode} mode)", outputs, info)
-    return {"objective": float(result.lap_time), "outputs": outputs, "info": info,
-            "speeds": [], "gg_area": []}
-
-
-def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
-                   track_data: dict[str, Any] | None) -> dict[str, Any]:
-    """Evaluate one point: validate its config and compute the metric.
-
-    Returns ``{"objective", "outputs", "speeds", "gg_area"}`` (and ``"info"``, text outputs,
-    for the transient metric); raises on any failure (:class:`NotConverged` for a transient
-    solve that did not converge).
-    """
-    from lsd_ocp.config.car import CarConfig
-    from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
-
-    kind = metric["type"]
-    if kind == "gg_area":
-        car = CarConfig.model_validate(car_data)
-        speeds = metric.get("speeds") or list(car.gg.speeds)
-        ggv = ggv_map(car, friction=float(metric["friction"]), speeds=speeds,
-                      points=int(metric["points"]))
-        sp, areas, out = _gg_outputs(ggv)
-        if not all(math.isfinite(a) for a in areas):
-            bad = [f"{s:g}" for s, a in zip(sp, areas, strict=True) if not math.isfinite(a)]
-            raise RuntimeError(f"GG envelope unconverged at {', '.join(bad)} m/s")
-        return {"objective": sum(areas) / len(areas), "outputs": out, "speeds": sp,
-                "gg_area": areas}
-
-    from lsd_ocp.config.lap import LapConfig
-
-    cfg = LapConfig.model_validate(track_data)
-    track = _track(cfg)
-    if kind == "qss_lap":
-        car = cfg.vehicle
-        speeds = metric.get("speeds") or cfg.qss.speeds or map_speeds(car)
-        t0 = time.perf_counter()
-        ggv = ggv_map(car, friction=cfg.friction, speeds=speeds, points=int(metric["points"]))
-        map_time = time.perf_counter() - t0
-        lap = lap_on_track(ggv, track.s, track.kappa, closed=track.closed,
-                           start_speed=cfg.qss.start_speed)
-        sp, areas, out = _gg_outputs(ggv)
-        out.update({"map_time": map_time, "points_outside_map": float(lap.outside_map),
-                    "max_speed": float(max(lap.U))})
-        return {"objective": float(lap.lap_time), "outputs": out, "speeds": sp,
-                "gg_area": areas}
-    if kind == "transient":
-        return _transient(cfg, track)
-    raise ValueError(f"unknown metric {kind!r}")
 
 
 def _reason(exc: BaseException) -> str:
@@ -220,8 +113,10 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def run_batch(metric: dict[str, Any], items: list[Task]) -> list[dict[str, Any]]:
-    """The task run by a worker: evaluate every point of ``items``; never raises for a point.
+def run_batch(evaluate: Evaluate, metric: dict[str, Any],
+              items: list[Task]) -> list[dict[str, Any]]:
+    """The task run by a worker: ``evaluate(metric, car_data, track_data)`` for every point of
+    ``items``; never raises for a point (a :class:`NotConverged` point keeps its outputs).
 
     Returns one plain dict per point (the fields of :class:`PointRecord`).
     """
@@ -232,7 +127,7 @@ def run_batch(metric: dict[str, Any], items: list[Task]) -> list[dict[str, Any]]
         t0 = time.perf_counter()
         rec: dict[str, Any] = {"key": key, "values": values, "worker": worker}
         try:
-            res = evaluate_point(metric, car_data, track_data)
+            res = evaluate(metric, car_data, track_data)
             rec.update(status=DONE, **res)
         except NotConverged as exc:  # keep what the solver reported, never as a result
             rec.update(status=FAILED, reason=_reason(exc), outputs=exc.outputs, info=exc.info)
@@ -345,6 +240,7 @@ def batches(items: list[Task], size: int) -> list[list[Task]]:
 
 
 def execute(
+    evaluate: Evaluate,
     items: list[Task],
     metric: dict[str, Any],
     on_record: Callable[[PointRecord], None],
@@ -352,32 +248,34 @@ def execute(
     workers: int | None = None,
     scheduler: str | None = None,
     batch_size: int = 1,
-    progress: Any = None,
+    progress: Callable[[int], Any] | None = None,
 ) -> None:
-    """Run ``items`` in batches and pass every finished point to ``on_record`` as it arrives.
+    """Run ``evaluate`` on ``items`` in batches (:func:`run_batch` on each worker) and pass
+    every finished point to ``on_record`` as it arrives.
 
     At most twice as many batches as there are parallel slots are in flight, so results stream
     back in a steady order and an interrupt loses at most the points that are running.  A task
     that raises as a whole (a worker that died, a lost connection) records its points as
-    failed with the reason.  ``progress`` is an object with ``update(n)`` (e.g. tqdm).
+    failed with the reason.  ``progress(n)`` is called with the points finished since its last
+    call (e.g. tqdm's ``update``).
     """
     if not items:
         return
     with _env(OMP_NUM_THREADS="1"):  # inherited by the pool's processes
         ex, slots, close = make_executor(workers, scheduler)
-        _drive(ex, slots, close, items, metric, on_record, batch_size, progress)
+        _drive(ex, slots, close, evaluate, items, metric, on_record, batch_size, progress)
 
 
-def _drive(ex: cf.Executor, slots: int, close: Callable[[], None], items: list[Task],
-           metric: dict[str, Any], on_record: Callable[[PointRecord], None], batch_size: int,
-           progress: Any) -> None:
+def _drive(ex: cf.Executor, slots: int, close: Callable[[], None], evaluate: Evaluate,
+           items: list[Task], metric: dict[str, Any], on_record: Callable[[PointRecord], None],
+           batch_size: int, progress: Callable[[int], Any] | None) -> None:
     todo: Iterable[list[Task]] = iter(batches(items, batch_size))
     running: dict[cf.Future, list[Task]] = {}
     clean = False
     try:
         def fill() -> None:
             for batch in todo:
-                running[ex.submit(run_batch, metric, batch)] = batch
+                running[ex.submit(run_batch, evaluate, metric, batch)] = batch
                 if len(running) >= 2 * slots:
                     break
 
@@ -395,7 +293,7 @@ def _drive(ex: cf.Executor, slots: int, close: Callable[[], None], items: list[T
                 for rec in recs:
                     on_record(rec)
                     if progress is not None:
-                        progress.update(1)
+                        progress(1)
             fill()
         clean = True
     finally:
