@@ -140,7 +140,7 @@ def test_load_lag_first_order_response(car, tyre):
         z = _steady_turn_ch7(tm, U, delta)
         x = ca.SX.sym("x", 14)
         ode = {"x": x, "ode": tm.function(x=x, u=ca.DM([delta, z[2], 0.0]), kappa_track=0.0,
-                                          p=1.0)["xdot"]}
+                                          friction=1.0)["xdot"]}
         x0 = np.array([U, z[0], z[1], *z[3:7], *z[7:11], 0.0, 0.0, 0.0])
         dF = np.array([200.0, -200.0, 150.0, -150.0])
         x0[7:11] += dF
