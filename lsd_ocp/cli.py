@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import itertools
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -90,30 +89,20 @@ class FiniteInt(click.ParamType):
 
 
 class SpeedList(click.ParamType):
-    """``U1,U2,...``: strictly increasing positive speeds in m/s, each in :data:`SPEED_RANGE`."""
+    """``U1,U2,...``: strictly increasing positive speeds in m/s, each in :data:`SPEED_RANGE`
+    (:func:`lsd_ocp.api.gg.check_speeds`: the message the API raises)."""
 
     name = "speeds"
 
     def convert(self, value: Any, param: Any, ctx: Any) -> list[float]:
-        import math
-
         if isinstance(value, list):
             return value
-        lo, hi = SPEED_RANGE
-        what = (f"{_opt(param)}: expected strictly increasing positive speeds in m/s, each from "
-                f"{lo:g} to {hi:g}, comma-separated")
-        parts = [p.strip() for p in str(value).split(",")]
-        if not parts or any(p == "" for p in parts):
-            self.fail(f"{what}, got {value!r}", param, ctx)
+        from lsd_ocp.api.gg import check_speeds
+
         try:
-            speeds = [float(p) for p in parts]
-        except ValueError:
-            self.fail(f"{what}, got {value!r}", param, ctx)
-        if any(not math.isfinite(v) or not lo <= v <= hi for v in speeds):
-            self.fail(f"{what}, got {value!r}", param, ctx)
-        if any(b <= a for a, b in itertools.pairwise(speeds)):
-            self.fail(f"{what}: {value!r} is not increasing", param, ctx)
-        return speeds
+            return check_speeds([p.strip() for p in str(value).split(",")], shown=str(value))
+        except InputError as exc:
+            self.fail(str(exc), param, ctx)
 
 
 class SchedulerAddress(click.ParamType):
@@ -339,9 +328,11 @@ def _progress_factory(total: int | None, name: str):
 
 
 def _gg_table(res) -> None:
+    """The table of one car's envelopes (``res``: :class:`lsd_ocp.api.gg.GGResult`)."""
+    meta = res.envelopes.meta
     click.echo(
-        f"\n{res.name} ({res.meta['diff']} differential), {res.meta['form']} form, "
-        f"{res.meta['n_z']} variables x {res.meta['n_g']} constraints per point"
+        f"\n{res.name} ({meta['diff']} differential), {meta['form']} form, "
+        f"{meta['n_z']} variables x {meta['n_g']} constraints per point"
     )
     click.echo(
         f"  {'U [m/s]':>8} {'area [(m/s2)2]':>15} {'peak ay':>8} {'max ax':>8} "
@@ -444,9 +435,9 @@ def gg(
         )
         failed = 0
         for gj in jobs:
-            _gg_table(gj.gg)
+            _gg_table(gj.result)
             _grid_table(gj)
-            failed += gj.gg.n_failed
+            failed += gj.result.n_failed
             for path in gj.files + gj.pngs:
                 click.echo(f"wrote {path}")
         if failed:

@@ -12,15 +12,25 @@ import numpy as np
 
 _STYLES = ["-", "--", ":", "-."]
 
+#: How every PNG of lsd-ocp is saved (``Figure.savefig`` keywords).
+SAVEFIG = {"dpi": 120, "bbox_inches": "tight"}
+
 
 def _save(fig, path: Path) -> Path:
     from lsd_ocp.results import save_figure  # atomic; staged with the run's other files
 
-    return save_figure(fig, path, dpi=120, bbox_inches="tight")
+    return save_figure(fig, path, **SAVEFIG)
 
 
-def gg_envelopes(results: list, path: Path) -> Path:
-    """GG-V envelopes: one panel per speed, the configs overlaid (mirrored to ay < 0)."""
+def save(fig, path: str | Path) -> Path:
+    """Write ``fig`` as a PNG the way lsd-ocp writes every figure (:data:`SAVEFIG`; atomic,
+    staged with a run's other files) and close it."""
+    return _save(fig, Path(path))
+
+
+def make_gg_envelopes_figure(results: list):
+    """GG-V envelopes (thesis Ch. 5): one panel per speed, the cars overlaid (mirrored to
+    ay < 0), unconverged points marked.  ``results`` are :class:`lsd_ocp.qss.gg.GGResult`."""
     speeds = sorted({float(s) for r in results for s in r.speeds})
     n = len(speeds)
     cols = min(n, 3)
@@ -54,11 +64,12 @@ def gg_envelopes(results: list, path: Path) -> Path:
     for k in range(n, rows * cols):
         axes[k // cols][k % cols].axis("off")
     fig.suptitle("GG-V envelopes")
-    return _save(fig, path)
+    return fig
 
 
-def gg_diff_traces(results: list, path: Path) -> Path:
-    """Locking torque T_lock and differential yaw moment N_diff along each envelope."""
+def make_gg_diff_figure(results: list):
+    """Locking torque T_lock and differential yaw moment N_diff along each envelope (and the
+    optimal clutch pressure of an active differential, Figs 5.22-5.23)."""
     active = [r for r in results if np.any(np.abs(_pressure(r)) > 0)]
     rows = 3 if active else 2
     fig, axes = plt.subplots(rows, 1, figsize=(8, 3.5 * rows), sharex=True)
@@ -88,7 +99,7 @@ def gg_diff_traces(results: list, path: Path) -> Path:
         a.grid(True, alpha=0.3)
     a1.legend(fontsize=7, ncol=2)
     fig.suptitle("Differential locking torque and yaw moment along the envelope")
-    return _save(fig, path)
+    return fig
 
 
 def _pressure(res) -> np.ndarray:

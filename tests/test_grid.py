@@ -10,10 +10,12 @@ import pytest
 from conftest import CONFIGS
 
 from lsd_ocp import results
+from lsd_ocp.api.gg import grid_group
+from lsd_ocp.api.phases import phases_group
 from lsd_ocp.config.handling import HandlingSettings, Weights
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import load_car
-from lsd_ocp.jobs.handling import check_grid_step, grid_group, phases_group
+from lsd_ocp.jobs.handling import check_grid_step
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.grid import FeasibilitySolver

@@ -134,6 +134,23 @@ class Car:
 
         return write_text(path, self.yaml_text)
 
+    @classmethod
+    def from_yaml_text(cls, text: str, *, path: str | Path | None = None) -> Car:
+        """A car from resolved YAML text (a result file's ``config_yaml``: embedded files
+        already read, data-file paths absolute); ``path`` is the file it came from, named in
+        error messages (default ``<config_yaml>``).  Raises ConfigError as :meth:`load`."""
+        import yaml
+
+        where = Path(path) if path is not None else Path("<config_yaml>")
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{where}: config_yaml: not YAML text: "
+                              f"{' '.join(str(exc).split())}") from None
+        src = Source(files={(): where})
+        return cls(validate(data, CarConfig, src), data, src,
+                   None if path is None else Path(path))
+
 
 def _drop(src: Source, key: tuple[Any, ...]) -> None:
     """Forget the lines of ``key`` and below (their values no longer come from the file)."""

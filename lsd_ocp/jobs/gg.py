@@ -1,4 +1,7 @@
-"""``lsd-ocp gg``: GG-V envelopes of one or more cars, to HDF5 and PNG (thesis Chapter 5)."""
+"""``lsd-ocp gg``: GG-V envelopes of one or more cars, to HDF5 and PNG (thesis Chapter 5).
+
+Load the cars, check the outputs, call :func:`lsd_ocp.api.gg.ggv`, write the files.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +9,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
-from lsd_ocp import plots, results
-from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output, load_car
-from lsd_ocp.qss.gg import GGResult
-from lsd_ocp.qss.gg_problem import POINT_UNITS
+from lsd_ocp import results
+from lsd_ocp.api.car import Car
+from lsd_ocp.api.gg import GGResult, gg_result_file, ggv, plot_envelopes, save_figures
+from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output
+from lsd_ocp.qss import gg as qgg
 from lsd_ocp.qss.pipeline import gg_solver, ggv_map
 
 
@@ -29,93 +31,42 @@ class GGJob:
         return sum(r.n_failed for r in self.results)
 
 
-def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> GGResult:
-    """The GG-V map of one loaded car (``meta["wall_time"]``: the envelopes' solve, without
-    building the solver, which a second map of the same car reuses)."""
-    car = loaded.car
-    gg_solver(car)  # built (or found) before the clock starts
+def load(path: str | Path, diff: str | Path | None = None) -> Car:
+    """The car of ``path``; ``diff`` (``--diff``, a differential file) replaces its
+    differential before the car is validated (errors name ``--diff``'s file as before)."""
+    if diff is None:
+        return Car.load(path)
+    from lsd_ocp.config.car import CarConfig
+    from lsd_ocp.config.loader import expect_kind, load_data, validate
+
+    data, src = load_data(path)
+    ddata, _ = load_data(diff)
+    expect_kind(ddata, diff, "differential", "--diff")
+    if isinstance(data, dict):
+        data = {**data, "differential": ddata}
+        src.files[("differential",)] = Path(diff).resolve()
+    return Car(validate(data, CarConfig, src), data, src, Path(path))
+
+
+def unique_names(cars: list[Car]) -> list[str]:
+    """The cars' names, numbered (``name_<i>``) when two agree."""
+    names = [c.name for c in cars]
+    return names if len(set(names)) == len(names) else [f"{n}_{i}" for i, n in enumerate(names)]
+
+
+def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> qgg.GGResult:
+    """The qss-level GG-V map of a :class:`LoadedCar` (``meta["wall_time"]``: the envelopes'
+    solve, without building the solver); for callers that have not moved to the API."""
+    gg_solver(loaded.car)
     t0 = time.perf_counter()
-    res = ggv_map(car, speeds=speeds, progress=progress)
+    res = ggv_map(loaded.car, speeds=speeds, progress=progress)
     res.meta["wall_time"] = time.perf_counter() - t0
     return res
 
 
-def to_result_file(res: GGResult, loaded: LoadedCar) -> results.ResultFile:
-    """The HDF5 layout of a GG run (see docs/results.md)."""
-    speeds = res.speeds
-    envs = res.envelopes
-    V = results.Var
-    env_group = {
-        "speeds": V(speeds, "m/s", ("speeds",)),
-        "theta": V(
-            np.array([e.theta for e in envs]),
-            "rad" if res.meta.get("form") == "polar" else "m/s^2",
-            ("speeds", "point"),
-        ),
-        "ax": V(
-            np.array([e.ax for e in envs]),
-            "m/s^2",
-            ("speeds", "point"),
-            "longitudinal acceleration on the envelope (ay >= 0 side)",
-        ),
-        "ay": V(
-            np.array([e.ay for e in envs]),
-            "m/s^2",
-            ("speeds", "point"),
-            "lateral acceleration on the envelope (right-hand turn, SAE)",
-        ),
-        "converged": V(np.array([e.converged for e in envs]), "1", ("speeds", "point")),
-        "area": V(
-            np.array([e.area for e in envs]),
-            "m^2/s^4",
-            ("speeds",),
-            "area of the full (mirrored) envelope",
-        ),
-        "ax_centre": V(np.array([e.ax_c for e in envs]), "m/s^2", ("speeds",)),
-        "iterations": V(np.array([e.iterations for e in envs]), "1", ("speeds", "point")),
-        "solve_time": V(np.array([e.solve_time for e in envs]), "s", ("speeds", "point")),
-        "status": V(np.array([e.status for e in envs], dtype=object), "1", ("speeds", "point")),
-    }
-    pts = {"speeds": V(speeds, "m/s", ("speeds",))}
-    for name, unit in POINT_UNITS.items():
-        if name in ("ax", "ay"):
-            continue
-        arr = np.array([e.outputs[name] for e in envs])
-        dims = ("speeds", "point") + (
-            ("wheel",) if arr.ndim == 3 and arr.shape[2] == 4 else ("k",) if arr.ndim == 3 else ()
-        )
-        pts[name] = V(arr, unit, dims)
-    return results.ResultFile(
-        kind="gg",
-        groups={
-            "/": {"speeds": V(speeds, "m/s", ("speeds",))},
-            "envelope": env_group,
-            "points": pts,
-        },
-        group_attrs={
-            "envelope": {
-                "form": res.meta.get("form"),
-                "n_points": res.meta["points"],
-                "lambda_mu": res.meta["friction"],
-                "nlp_variables": res.meta["n_z"],
-                "nlp_constraints": res.meta["n_g"],
-                "method": res.meta["method"],
-                "wall_time": res.meta.get("wall_time", 0.0),
-                "n_failed": res.n_failed,
-            },
-            "points": {
-                "T_lock_convention": "T_lock = |T_left - T_right| (full "
-                "difference; thesis Ch. 3); Ch. 7 values are half",
-                "wheel_order": "FL, FR, RL, RR",
-            },
-        },
-        attrs={
-            "config_yaml": loaded.yaml_text,
-            "config_file": str(loaded.path),
-            "name": res.name,
-            "differential": res.meta.get("diff", ""),
-        },
-    )
+def to_result_file(res: qgg.GGResult, loaded: LoadedCar) -> results.ResultFile:
+    """The HDF5 layout of a GG run (:func:`lsd_ocp.api.gg.gg_result_file`)."""
+    return gg_result_file(res, config_yaml=loaded.yaml_text, config_file=str(loaded.path))
 
 
 def run(
@@ -126,29 +77,25 @@ def run(
     output: Path | None = None,
     progress_factory=None,
 ) -> GGJob:
-    """Load every config, compute its GG-V map, write one HDF5 per car and the PNGs."""
-    loaded = [load_car(c, diff) for c in configs]
-    names = [lc.car.name for lc in loaded]
-    if len(set(names)) != len(names):
-        names = [f"{lc.car.name}_{i}" for i, lc in enumerate(loaded)]
+    """Load every config, compute its GG-V map, write one HDF5 per car and the PNGs (all cars
+    in one figure: ``<stem>.png`` and ``<stem>_diff.png``)."""
+    cars = [load(c, diff) for c in configs]
+    names = unique_names(cars)
     base = Path(output) if output is not None else default_output(names[0], "_gg.h5", "car")
-    per_car = [base if len(loaded) == 1 else base.with_name(f"{base.stem}_{n}.h5") for n in names]
+    per_car = [base if len(cars) == 1 else base.with_name(f"{base.stem}_{n}.h5") for n in names]
     check_outputs(base, [*(p for p in per_car if p != base), base.with_suffix(".png"),
                          base.with_name(base.stem + "_diff.png")], inputs=[*configs, diff])
     job = GGJob(results=[])
     t0 = time.perf_counter()
-    for lc, name in zip(loaded, names, strict=True):
-        sp = speeds if speeds is not None else lc.car.gg.speeds
-        total = len(sp) * lc.car.gg.points
-        bar = progress_factory(total, name) if progress_factory else None
-        res = compute(lc, speeds, progress=(bar.update if bar is not None else None))
+    for car, name, path in zip(cars, names, per_car, strict=True):
+        sp = speeds if speeds is not None else car.config.gg.speeds
+        bar = progress_factory(len(sp) * car.config.gg.points, name) if progress_factory else None
+        res = ggv(car, speeds, progress=(bar.update if bar is not None else None), check=False)
         if bar is not None:
             bar.close()
-        res.name = name
+        res.envelopes.name = name
         job.results.append(res)
-        path = base if len(loaded) == 1 else base.with_name(f"{base.stem}_{name}.h5")
-        job.files.append(results.write(path, to_result_file(res, lc)))
-    job.pngs.append(plots.gg_envelopes(job.results, base.with_suffix(".png")))
-    job.pngs.append(plots.gg_diff_traces(job.results, base.with_name(base.stem + "_diff.png")))
+        job.files.append(res.to_hdf5(path))
+    job.pngs += save_figures(plot_envelopes(job.results), base.with_suffix(""))
     job.wall_time = time.perf_counter() - t0
     return job

@@ -1,14 +1,12 @@
-"""PNG figures of the handling maps (contours like thesis Figs 6.2-6.23, Bode plots) and of the
-closed-loop simulation."""
+"""Figures of the handling maps: contours like thesis Figs 6.2-6.23 and Bode plots (figure
+makers: nothing here writes a file; :meth:`lsd_ocp.api.gg.GGResult.save_plots` does)."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import TwoSlopeNorm
 
-from lsd_ocp.plots import _save, plt
+from lsd_ocp.plots import plt
 
 #: (map name, colour-bar label, factor applied before plotting)
 PANELS = (
@@ -49,17 +47,17 @@ def _contour(ax, maps, name: str, label: str, factor: float, fig) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def handling_contours(maps, path: Path, title: str = "") -> Path:
+def make_handling_figure(maps, title: str = ""):
     """Four contour panels (N_diff, Re(λ), normalised bandwidth, understeer angle) at one
-    speed, with the envelope edge."""
+    speed, with the envelope edge (Figs 6.2-6.13)."""
     fig, axes = plt.subplots(2, 2, figsize=(12, 10), constrained_layout=True)
     for axp, (name, label, factor) in zip(axes.ravel(), PANELS, strict=True):
         _contour(axp, maps, name, label, factor, fig)
     fig.suptitle(f"{title} handling maps at {maps.speed:g} m/s (grid {maps.grid.step:g} m/s²)")
-    return _save(fig, path)
+    return fig
 
 
-def active_contours(maps, path: Path, title: str = "") -> Path:
+def make_active_figure(maps, title: str = ""):
     """Pressure and yaw-moment contours of the handling-optimal active LSD (Figs 6.20-6.23)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     p_bar = {**maps.maps, "p_bar": maps.maps["diff_u"] / 1e5}
@@ -67,10 +65,10 @@ def active_contours(maps, path: Path, title: str = "") -> Path:
     _contour(axes[0], tmp, "p_bar", "clutch pressure [bar]", 1.0, fig)
     _contour(axes[1], tmp, "N_diff", "differential yaw moment N_diff [N m]", 1.0, fig)
     fig.suptitle(f"{title} handling-optimal active LSD at {maps.speed:g} m/s")
-    return _save(fig, path)
+    return fig
 
 
-def bode(points: list[dict], path: Path, freqs: np.ndarray) -> Path:
+def make_bode_figure(points: list[dict], freqs: np.ndarray):
     """Steer -> yaw-rate amplitude and phase at chosen points (Figs 6.14-6.15).
 
     Each point dict holds ``label``, ``A``, ``B`` (linear system).  The amplitude panel marks
@@ -93,29 +91,4 @@ def bode(points: list[dict], path: Path, freqs: np.ndarray) -> Path:
         a.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=7)
     fig.suptitle("Steer → yaw-rate frequency response")
-    return _save(fig, path)
-
-
-def simulation(sim, path: Path, title: str = "") -> Path:
-    """Speed, accelerations, steer and the dominant eigenvalue of a closed-loop run."""
-    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    t = sim.t
-    axes[0].plot(t, sim.U, label="U")
-    axes[0].plot(t, sim.U_target, ":", label="target")
-    axes[0].set_ylabel("speed [m/s]")
-    axes[1].plot(t, sim.ax, label="a_x")
-    axes[1].plot(t, sim.ay, label="a_y")
-    axes[1].set_ylabel("accel. [m/s²]")
-    axes[2].plot(t, np.degrees(sim.delta), label="δ")
-    axes[2].plot(t, sim.u_tb, label="u_tb")
-    axes[2].set_ylabel("δ [deg], u_tb [-]")
-    axes[3].plot(sim.t_lin, sim.eig_max, ".-", ms=3, label="Re(λ) linearised run")
-    if getattr(sim, "eig_qss", None) is not None:
-        axes[3].plot(sim.t_check, sim.eig_qss, "o", label="QSS grid points")
-    axes[3].set_ylabel("Re(λ) [1/s]")
-    axes[3].set_xlabel("time [s]")
-    for a in axes:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7)
-    fig.suptitle(f"{title} closed-loop simulation")
-    return _save(fig, path)
+    return fig
