@@ -42,7 +42,7 @@ def main() -> None:
     if len(sys.argv) > 1:
         from lsd_ocp.config.differential import PlateConfig
         from lsd_ocp.fit.extract import extract_cloud
-        from lsd_ocp.jobs.fit import _base_config
+        from lsd_ocp.api.fit import _base_config
 
         cloud = extract_cloud(sys.argv[1])
         base = PlateConfig.model_validate(_base_config(cloud)).params()

@@ -561,16 +561,16 @@ def lap(
         " m/s"
     )
     click.echo(
-        f"  GG-V map {result.map_time:.2f} s ({len(result.ggv.speeds)} speeds), "
-        f"speed profile {result.lap_time_wall:.3f} s"
+        f"  GG-V map {lp.map_wall_time:.2f} s ({len(lp.ggv.speeds)} speeds), "
+        f"speed profile {lp.lap_wall_time:.3f} s"
     )
-    for line in result.warnings:
+    for line in lp.warnings:
         click.echo(f"warning: {line}", err=True)
     for path in result.files:
         click.echo(f"wrote {path}")
-    if result.ggv.n_failed:
+    if not lp.converged:
         raise SolverError(
-            f"{result.ggv.n_failed} GG point(s) did not converge; the lap used "
+            f"{lp.ggv.n_failed} GG point(s) did not converge; the lap used "
             "the converged ones only"
         )
 
@@ -606,24 +606,11 @@ def fit_passive(results_file: Path, output: Path | None, verify: bool) -> None:
 
 
 def verify_failures(v: dict | None) -> list[str]:
-    """Names of the ``--verify`` runs that did not converge (or gave no value).
+    """Names of the ``--verify`` runs that did not converge (or gave no value):
+    :func:`lsd_ocp.api.fit.verify_failures` of ``FitJob.verify``."""
+    from lsd_ocp.api.fit import verify_failures as failures
 
-    ``v`` is ``FitJob.verify``: ``runs`` (name -> ``{"converged": ...}``) and each run's value,
-    one lap time for a lap source or one area per speed (a list) for a GG source; a run fails
-    when its entry says so or when any of its values is not finite.
-    """
-    import numpy as np
-
-    if not v:
-        return []
-    runs = v.get("runs", {})
-    bad = [n for n, r in runs.items() if not r.get("converged", True)]
-    for n in ("passive", "open", "locked"):
-        if n in v and n not in bad:
-            values = np.asarray(v[n], dtype=float)
-            if values.size == 0 or not np.isfinite(values).all():
-                bad.append(n)
-    return bad
+    return failures(v)
 
 
 def sweep_metrics() -> list[tuple[str, str]]:

@@ -215,7 +215,7 @@ def test_plate_sources_give_their_own_clutch_and_other_sources_the_vehicle_one()
     # and locked laps of the same car were not, and get the vehicle clutch.
     from types import SimpleNamespace
 
-    from lsd_ocp.jobs.fit import _base_config
+    from lsd_ocp.api.fit import _base_config
 
     def base(kind, diff, mode=None):
         car = {"differential": diff}

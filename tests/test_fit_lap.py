@@ -130,27 +130,36 @@ def test_fitted_yaml_passes_check_and_matches_the_reported_parameters(bend):
 
 
 def test_verify_reruns_with_the_source_transient_settings(bend, tmp_path, monkeypatch):
-    # the re-runs use the source's stored settings (mesh, scheme, limits, IPOPT) and friction;
-    # only the warm start is set to the locked axle (a start point, not a different NLP)
-    import lsd_ocp.jobs.lap_transient as lt
+    # the re-runs use the source's stored settings (mesh, scheme, limits, IPOPT), friction and
+    # car (only the passive run's differential is the fitted one); only the warm start is set
+    # to the locked axle (a start point, not a different NLP)
+    import lsd_ocp.ocp.strategy as strategy
+    from lsd_ocp.config.lap import LapConfig
 
     src = results.read(bend.src)
     stored = TransientSettings.model_validate_json(src.attrs["transient_settings"])
+    vehicle = LapConfig.model_validate(yaml.safe_load(src.attrs["config_yaml"])).vehicle
     calls = []
 
-    def fake(path, *, diff=None, friction=None, output=None, progress=None, settings=None):
-        calls.append((diff, friction, settings, path.read_text()))
-        return SimpleNamespace(lap_time=7.0, ipopt_status="Solve_Succeeded", iterations=1,
-                               solve_time=0.0)
+    def fake(car, track, settings, *, mode, friction=1.0, progress=None):
+        calls.append((mode, car, friction, settings, track))
+        result = SimpleNamespace(lap_time=7.0, converged=True, ipopt_status="Solve_Succeeded",
+                                 iterations=1, solve_time=0.0)
+        return strategy.StrategyOutcome(result, None, 0.0)
 
-    monkeypatch.setattr(lt, "run_transient", fake)
+    monkeypatch.setattr(strategy, "solve_lap", fake)
     job = run_fit(bend.src, output_yaml=tmp_path / "fit.yaml", verify=True)
-    assert [str(c[0]) for c in calls] == ["locked", str(tmp_path / "fit.yaml"), "open"]
-    for _, friction, st, text in calls:
-        assert st.model_copy(update={"warm_start": stored.warm_start}) == stored
+    assert [c[0] for c in calls] == ["locked", "passive", "open"]
+    fitted = load_diff(tmp_path / "fit.yaml")
+    for mode, car, friction, st, track in calls:
+        assert st.model_copy(update={"warm_start": stored.warm_start, "diff": stored.diff}) == \
+            stored
         assert st.warm_start == "locked" and st.step == SETTINGS.step
         assert friction == src.group_attrs["lap"]["friction"]
-        assert text == src.attrs["config_yaml"]
+        want = vehicle.model_copy(update={"differential": fitted}) if mode == "passive" \
+            else vehicle
+        assert car == want
+        assert track.length == pytest.approx(float(src.groups["lap"]["s"].data[-1]), rel=0.02)
     assert job.verify["passive"] == 7.0
 
 

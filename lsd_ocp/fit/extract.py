@@ -37,7 +37,8 @@ from lsd_ocp import results
 from lsd_ocp.errors import InputError
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 
-__all__ = ["MIN_POINTS", "MIN_POINTS_PER_SIDE", "Cloud", "extract_cloud"]
+__all__ = ["MIN_POINTS", "MIN_POINTS_PER_SIDE", "Cloud", "cloud_from_result_file",
+           "extract_cloud"]
 
 #: Fewest converged points a fit accepts (a few per fitted parameter).
 MIN_POINTS = 12
@@ -211,7 +212,18 @@ def extract_cloud(path: str | Path, *, min_points: int = MIN_POINTS) -> Cloud:
         few points.
     """
     path = Path(path)
-    rf = results.read_checked(path)
+    return cloud_from_result_file(results.read_checked(path), path, min_points=min_points)
+
+
+def cloud_from_result_file(rf: results.ResultFile, source: str | Path, *,
+                           min_points: int = MIN_POINTS) -> Cloud:
+    """The (T_in, T_lock) cloud of an in-memory ``gg`` or ``lap`` result file ``rf``.
+
+    ``source`` names the result in error messages and becomes :attr:`Cloud.source` (the file
+    it was read from, or a label for a result held in memory, e.g. the study API's
+    ``GGResult.to_result_file()``).  Raises the same InputError as :func:`extract_cloud`.
+    """
+    path = Path(source)
     if rf.kind == "gg":
         cloud = _from_gg(rf, path)
     elif rf.kind == "lap":

@@ -1,31 +1,38 @@
-"""Plot of a passive fit: the (T_in, T_lock) cloud and the fitted curves (Figs 5.24, 7.13, 7.15)."""
+"""Figure of a passive fit: the (T_in, T_lock) cloud and the fitted curves (Figs 5.24, 7.13,
+7.15).  The figure is made, not written: :meth:`lsd_ocp.api.fit.Fit.plot` returns it and
+:meth:`~lsd_ocp.api.fit.Fit.save_plots` writes it (``<stem>.png``)."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from lsd_ocp.plots import _save
+import lsd_ocp.plots  # noqa: F401  (selects the Agg backend, as every lsd-ocp plot)
 
-__all__ = ["plot_fit"]
+__all__ = ["SAVE_OPTIONS", "make_fit_figure"]
+
+#: ``savefig`` options of the fit PNG (as every lsd-ocp plot: lsd_ocp.plots._save).
+SAVE_OPTIONS: dict[str, Any] = {"dpi": 120, "bbox_inches": "tight"}
 
 
-def plot_fit(cloud: Any, curves: dict[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
-             title: str = "") -> Path:
+def make_fit_figure(cloud: Any, curves: dict[str, tuple[np.ndarray, np.ndarray]],
+                    title: str = "") -> Any:
     """Cloud coloured by speed bin, locked points hollow, and one fitted curve per label.
 
     Parameters
     ----------
     cloud : Cloud
-        From :func:`lsd_ocp.fit.extract.extract_cloud`.
+        From :func:`lsd_ocp.fit.extract.extract_cloud` (or ``cloud_from_result_file``).
     curves : dict
-        label -> (T_in grid [Nm], fitted T_lock [Nm]).
-    path : str or Path
-        PNG to write.
+        label -> (T_in grid [Nm], fitted T_lock [Nm]); the first is drawn solid and black.
     title : str
         Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Nothing is written; save it with :data:`SAVE_OPTIONS`.
     """
     import matplotlib.pyplot as plt
 
@@ -50,4 +57,4 @@ def plot_fit(cloud: Any, curves: dict[str, tuple[np.ndarray, np.ndarray]], path:
     ax.set_title(title or "passive plate LSD fit")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    return _save(fig, Path(path))
+    return fig
