@@ -37,10 +37,10 @@ from click.testing import CliRunner
 from conftest import ROOT, one_error, tree_hashes
 
 from lsd_ocp import track as track_mod
+from lsd_ocp.api.sim import MAX_SIM_STEPS
 from lsd_ocp.cli import main
 from lsd_ocp.config import sweep as sweep_spec
 from lsd_ocp.jobs import common
-from lsd_ocp.api.sim import MAX_SIM_STEPS
 
 CAR = ROOT / "configs" / "rwd_touring_car.yaml"
 CSV = ROOT / "tracks" / "data" / "BrandsHatch.csv"
