@@ -28,6 +28,9 @@ class Result(ABC):
 
     #: The ``kind`` attribute of the result file this class writes and reads.
     kind: ClassVar[str]
+    #: ``savefig`` options of :meth:`save_plots` (the CLI's resolution and crop of this kind,
+    #: e.g. :data:`lsd_ocp.plots.SAVEFIG`).
+    savefig: ClassVar[dict[str, Any]] = {}
 
     @property
     @abstractmethod
@@ -75,7 +78,7 @@ class Result(ABC):
         for name, fig in self.plot(**options).items():
             png = Path(f"{stem}_{name}.png" if name else f"{stem}.png")
             try:
-                out.append(results.save_figure(fig, png))
+                out.append(results.save_figure(fig, png, **self.savefig))
             finally:
                 plt.close(fig)
         return out
