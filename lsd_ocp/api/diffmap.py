@@ -21,7 +21,7 @@ from lsd_ocp import results
 from lsd_ocp.api.car import Car
 from lsd_ocp.api.result import Result, register
 from lsd_ocp.config.differential import DiffConfig
-from lsd_ocp.diffmap import DiffMap, compute_diff_map
+from lsd_ocp.diffmap import SAVEFIG, DiffMap, compute_diff_map
 from lsd_ocp.errors import InputError
 
 __all__ = ["DiffMapResult", "diff_map", "load_diff"]
@@ -51,6 +51,7 @@ class DiffMapResult(Result):
     """
 
     kind: ClassVar[str] = "diff-map"
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG
 
     name: str
     map: DiffMap
@@ -127,12 +128,6 @@ class DiffMapResult(Result):
 
         return {"": make_diff_map_figure(self.map)}
 
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figure as ``<stem>.png`` (at the CLI's resolution)."""
-        from lsd_ocp.diffmap import SAVEFIG
-
-        return [results.save_figure(fig, Path(f"{stem}_{n}.png" if n else f"{stem}.png"),
-                                    **SAVEFIG) for n, fig in self.plot(**options).items()]
 
 
 def load_diff(path: str | Path) -> tuple[DiffConfig, str, Any]:

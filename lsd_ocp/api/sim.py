@@ -24,6 +24,7 @@ from lsd_ocp.api.car import Car
 from lsd_ocp.api.result import Result, register
 from lsd_ocp.config.manoeuvre import Manoeuvre
 from lsd_ocp.errors import InputError, SolverError
+from lsd_ocp.plots import SAVEFIG
 from lsd_ocp.sim.simulate import SimResult
 
 __all__ = ["MAX_SIM_STEPS", "Simulation", "check_manoeuvre", "load_manoeuvre", "simulate"]
@@ -195,6 +196,7 @@ class Simulation(Result):
     """
 
     kind: ClassVar[str] = "sim"
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG
 
     name: str
     result: SimResult
@@ -292,12 +294,6 @@ class Simulation(Result):
 
         return {"": make_simulation_figure(self.result, options.get("title", self.name))}
 
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figure as ``<stem>.png`` (at the CLI's resolution)."""
-        from lsd_ocp.sim.plots import SAVEFIG
-
-        return [results.save_figure(fig, Path(f"{stem}_{n}.png" if n else f"{stem}.png"),
-                                    **SAVEFIG) for n, fig in self.plot(**options).items()]
 
 
 def _car_of_file(path: Path, man: Manoeuvre) -> Car:

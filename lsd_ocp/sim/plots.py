@@ -10,10 +10,7 @@ import numpy as np
 
 from lsd_ocp.plots import plt
 
-__all__ = ["SAVEFIG", "make_simulation_figure"]
-
-#: ``savefig`` options of the simulation PNG (as :func:`lsd_ocp.plots._save`).
-SAVEFIG = {"dpi": 120, "bbox_inches": "tight"}
+__all__ = ["make_simulation_figure"]
 
 
 def make_simulation_figure(sim: Any, title: str = "") -> Any:
