@@ -195,14 +195,17 @@ def build_solver(problem: Any, ipopt: Any, *, expand: bool = False,
     (:data:`lsd_ocp.ocp.warm.WARM_START_OPTIONS`)."""
     entry = (ipopt.model_dump_json(), bool(expand), bool(warm))
     hit = CACHE.get("ocp_solver", entry, group=problem.key)
-    if hit is not None:
+    if hit is not None and hit[2] is problem.model:
         return hit[0], 0.0
     t0 = time.perf_counter()
     solver = ca.nlpsol("ocp", "ipopt", problem.nlp, _options(ipopt, expand, warm))
     dt = time.perf_counter() - t0
     # a few structures (the meshes of a mesh sequence), cold and warm options of each, the
-    # structure weighed by its decision variables (namespace "ocp_solver" of lsd_ocp.cache)
-    CACHE.put("ocp_solver", entry, (solver, dt), group=problem.key, size=problem.n_variables)
+    # structure weighed by its decision variables (namespace "ocp_solver" of lsd_ocp.cache);
+    # the entry holds the model, whose id() is part of the structure key, so that the id
+    # cannot be reused by another model while the solver is kept
+    CACHE.put("ocp_solver", entry, (solver, dt, problem.model), group=problem.key,
+              size=problem.n_variables)
     return solver, dt
 
 
