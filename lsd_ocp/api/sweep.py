@@ -33,7 +33,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lsd_ocp import results
+from lsd_ocp.api.car import Car
 from lsd_ocp.api.result import Result, register
+from lsd_ocp.api.track import Track
 from lsd_ocp.sweep.run import NotConverged, execute
 from lsd_ocp.sweep.spec import Sweep, load_sweep
 from lsd_ocp.sweep.store import (
@@ -84,41 +86,59 @@ def _gg_outputs(ggv: Any) -> tuple[list[float], list[float], dict[str, float]]:
     return speeds, areas, {"gg_unconverged": float(ggv.n_failed)}
 
 
-def _transient(cfg: Any, track: Any) -> dict[str, Any]:
-    """The transient metric: minimum time of the Ch. 7 OCP of ``cfg`` (a ``LapConfig``) on
-    ``track``, with the settings of ``cfg.transient`` (the sweep's ``metric.settings`` folded
-    into the track file's section, see :func:`lsd_ocp.sweep.spec.load_sweep`).
+def _track(track_data: dict[str, Any], **overrides: Any) -> tuple[Track, Car]:
+    """The point's :class:`~lsd_ocp.api.track.Track` in memory (``track_data`` with the
+    top-level sections ``overrides`` merged in, validated, on its geometry, built once per
+    worker: :func:`_geometry`) and its :class:`~lsd_ocp.api.car.Car` (the track's
+    ``vehicle``; passed to the lap functions, as the track has no file to read it from)."""
+    from lsd_ocp.config.lap import LapConfig
+    from lsd_ocp.config.loader import dump_resolved
 
-    Raises :class:`~lsd_ocp.sweep.run.NotConverged` when IPOPT stops without converging.
+    data = dict(track_data)
+    for key, value in overrides.items():
+        data[key] = {**(data.get(key) or {}), **value} if isinstance(value, dict) else value
+    cfg = LapConfig.model_validate(data)
+    track = Track(cfg, _geometry(cfg), dump_resolved(data), Path(f"<sweep point of {cfg.name}>"))
+    return track, Car.from_config(cfg.vehicle, data=data["vehicle"])
+
+
+def _transient(track: Track, car: Car) -> dict[str, Any]:
+    """The transient metric: :func:`lsd_ocp.api.lap.min_time_lap` of the Ch. 7 OCP on the
+    point's ``track`` with its ``car`` and the settings of its ``transient:`` section (the sweep's
+    ``metric.settings`` folded in, see :func:`lsd_ocp.sweep.spec.load_sweep`), the mode
+    from its ``diff`` setting.
+
+    The OCP model, the built IPOPT solver (one structure at a time) and the guess's GG-V map
+    stay in the worker (:data:`lsd_ocp.cache.CACHE`), so the points that differ only in NLP
+    parameters (the road ``friction``) or in the track's curvature reuse one solver.  Raises
+    :class:`~lsd_ocp.sweep.run.NotConverged` when IPOPT stops without converging.
     """
-    from lsd_ocp.ocp.strategy import resolve_mode
-    from lsd_ocp.ocp.strategy import solve_lap as solve_transient
+    from lsd_ocp.api.lap import min_time_lap
 
-    st = cfg.transient
-    mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-    result, problem, build_time = solve_transient(cfg.vehicle, track, st, mode=mode,
-                                                  friction=cfg.friction)
+    lap = min_time_lap(track, car=car, diff=None, check=False)
+    result = lap.result
     attrs = getattr(result, "attrs", {}) or {}
     speed = np.asarray(result["speed"], dtype=float)
     outputs = {
-        "converged": float(bool(result.converged)),
-        "iterations": float(result.iterations),
-        "solve_time": float(result.solve_time),
-        "build_time": float(build_time),
+        "converged": float(bool(lap.converged)),
+        "iterations": float(lap.iterations),
+        "solve_time": float(lap.solve_time),
+        "build_time": float(lap.build_time),
         "solver_build_time": float(attrs.get("solver_build_time", math.nan)),
-        "n_variables": float(problem.n_variables),
+        "n_variables": float(lap.n_variables),
         "mesh_step": float(attrs.get("mesh_step", math.nan)),
         "min_speed": float(np.min(speed)),
         "max_speed": float(np.max(speed)),
     }
-    info = {"ipopt_status": str(result.ipopt_status), "mode": mode}
+    mode = lap.mode
+    info = {"ipopt_status": lap.ipopt_status, "mode": mode}
     if attrs.get("derivatives"):  # the evaluation back end (jit / virtual / expand)
         info["derivatives"] = str(attrs["derivatives"])
-    if not result.converged:
-        outputs["unconverged_time"] = float(result.lap_time)
-        raise NotConverged(f"IPOPT did not converge ({result.ipopt_status}, "
-                           f"{result.iterations} iterations, {mode} mode)", outputs, info)
-    return {"objective": float(result.lap_time), "outputs": outputs, "info": info,
+    if not lap.converged:
+        outputs["unconverged_time"] = float(lap.lap_time)
+        raise NotConverged(f"IPOPT did not converge ({lap.ipopt_status}, "
+                           f"{lap.iterations} iterations, {mode} mode)", outputs, info)
+    return {"objective": float(lap.lap_time), "outputs": outputs, "info": info,
             "speeds": [], "gg_area": []}
 
 
@@ -150,41 +170,40 @@ def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
     RuntimeError
         A GG envelope did not converge (``gg_area``).
     """
+    from lsd_ocp.api.gg import ggv
+    from lsd_ocp.api.lap import qss_lap
     from lsd_ocp.config.car import CarConfig
-    from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
     kind = metric["type"]
     if kind == "gg_area":
-        car = CarConfig.model_validate(car_data)
-        speeds = metric.get("speeds") or list(car.gg.speeds)
-        ggv = ggv_map(car, friction=float(metric["friction"]), speeds=speeds,
-                      points=int(metric["points"]))
-        sp, areas, out = _gg_outputs(ggv)
+        # the metric's envelope points are the car's gg.points (same NLP as gg_settings)
+        data = {**car_data, "gg": {**(car_data.get("gg") or {}), "points": int(metric["points"])}}
+        car = Car.from_config(CarConfig.model_validate(data), data=data)
+        speeds = metric.get("speeds") or list(car.config.gg.speeds)
+        res = ggv(car, speeds, friction=float(metric["friction"]), check=False)
+        sp, areas, out = _gg_outputs(res.envelopes)
         if not all(math.isfinite(a) for a in areas):
             bad = [f"{s:g}" for s, a in zip(sp, areas, strict=True) if not math.isfinite(a)]
             raise RuntimeError(f"GG envelope unconverged at {', '.join(bad)} m/s")
         return {"objective": sum(areas) / len(areas), "outputs": out, "speeds": sp,
                 "gg_area": areas}
 
-    from lsd_ocp.config.lap import LapConfig
-
-    cfg = LapConfig.model_validate(track_data)
-    track = _geometry(cfg)
     if kind == "qss_lap":
-        car = cfg.vehicle
-        speeds = metric.get("speeds") or cfg.qss.speeds or map_speeds(car)
-        t0 = time.perf_counter()
-        ggv = ggv_map(car, friction=cfg.friction, speeds=speeds, points=int(metric["points"]))
-        map_time = time.perf_counter() - t0
-        lap = lap_on_track(ggv, track.s, track.kappa, closed=track.closed,
-                           start_speed=cfg.qss.start_speed)
-        sp, areas, out = _gg_outputs(ggv)
-        out.update({"map_time": map_time, "points_outside_map": float(lap.outside_map),
+        # the metric's map speeds (default: the track file's) and points are the track
+        # file's qss section (what qss_lap maps)
+        qss: dict[str, Any] = {"points": int(metric["points"])}
+        if metric.get("speeds"):
+            qss["speeds"] = list(metric["speeds"])
+        track, car = _track(track_data, method="qss", qss=qss)
+        lap = qss_lap(track, car=car, check=False)
+        sp, areas, out = _gg_outputs(lap.ggv)
+        out.update({"map_time": float(lap.map_wall_time),
+                    "points_outside_map": float(lap.points_outside_map),
                     "max_speed": float(max(lap.U))})
         return {"objective": float(lap.lap_time), "outputs": out, "speeds": sp,
                 "gg_area": areas}
     if kind == "transient":
-        return _transient(cfg, track)
+        return _transient(*_track(track_data))
     raise ValueError(f"unknown metric {kind!r}")
 
 

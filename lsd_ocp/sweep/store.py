@@ -30,6 +30,7 @@ prints), used by the plots (:mod:`lsd_ocp.sweep.plots`) and the API's ``SweepRes
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -307,7 +308,7 @@ class SweepGrid:
     def shape(self) -> tuple[int, ...]:
         return tuple(len(v) for v in self.values.values())
 
-    @property
+    @functools.cached_property
     def points(self) -> list[Any]:
         """The points in grid order (:class:`lsd_ocp.sweep.spec.Point`)."""
         from lsd_ocp.sweep.spec import Point, point_key
