@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -467,6 +467,7 @@ class GGResult(Result):
     """
 
     kind = "gg"
+    savefig: ClassVar[dict[str, Any]] = plots.SAVEFIG
 
     car: Car
     envelopes: qgg.GGResult
@@ -601,11 +602,6 @@ class GGResult(Result):
             if self.grid.bode:
                 figs["bode"] = hp.make_bode_figure(self.grid.bode, self.grid.freqs)
         return figs
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figures as ``<stem>_<name>.png`` (``<stem>.png`` for ``""``),
-        saved as the CLI saves them; returns the paths."""
-        return save_figures(self.plot(**options), stem)
 
 
 def ggv(

@@ -13,11 +13,11 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from lsd_ocp import results
+from lsd_ocp import plots, results
 from lsd_ocp.api.car import Car
 from lsd_ocp.api.gg import as_car, check_speeds, handling_settings
 from lsd_ocp.api.result import Result, register
@@ -77,6 +77,7 @@ class Phases(Result):
     """
 
     kind = "phases"
+    savefig: ClassVar[dict[str, Any]] = plots.SAVEFIG
 
     rows: list[PhaseRow]
     setups: list[Car] = field(default_factory=list)
@@ -168,12 +169,6 @@ class Phases(Result):
             axes[0][c].legend(fontsize=7)
         fig.suptitle("Setups at the cornering-phase points (Tables 6.6-6.7)")
         return {"phases": fig}
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figure as ``<stem>_phases.png``; returns the paths."""
-        from lsd_ocp.api.gg import save_figures
-
-        return save_figures(self.plot(**options), stem)
 
 
 def phases(
