@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from conftest import quiet
 
+from lsd_ocp.api.sweep import evaluate_point
 from lsd_ocp.config.sweep import grid_values
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError
-from lsd_ocp.api.sweep import evaluate_point
 from lsd_ocp.jobs.sweep import run_sweep
 from lsd_ocp.sweep.run import run_batch
 from lsd_ocp.sweep.spec import load_sweep
@@ -160,7 +160,8 @@ def test_a_failing_point_is_recorded_with_its_reason_and_the_batch_goes_on(seria
     car, _ = sweep.point_data(good)
     bad = {**car, "vehicle": {**car["vehicle"], "mass": -5.0}}  # invalid inside the worker
     metric = sweep.spec.metric.model_dump(mode="json")
-    out = run_batch(evaluate_point, metric, [("bad", {}, bad, None), (good.key, good.values, car, None)])
+    out = run_batch(evaluate_point, metric,
+                    [("bad", {}, bad, None), (good.key, good.values, car, None)])
     assert out[0]["status"] == FAILED and "ValidationError" in out[0]["reason"]
     assert "mass" in out[0]["reason"]
     assert out[1]["status"] == "done" and out[1]["objective"] == ref.records[0].objective
