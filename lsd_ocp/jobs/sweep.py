@@ -107,7 +107,7 @@ def run_sweep(
     factory = progress_factory or _tqdm_factory
     bar: Any = None
 
-    def progress(n: int) -> None:  # the bar appears when the first points are run
+    def progress(n: int) -> None:  # the bar appears just before the first point runs
         nonlocal bar
         if bar is None:
             bar = factory(len(sweep.points), spec.name)
