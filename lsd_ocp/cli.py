@@ -561,16 +561,16 @@ def lap(
         " m/s"
     )
     click.echo(
-        f"  GG-V map {result.map_time:.2f} s ({len(result.ggv.speeds)} speeds), "
-        f"speed profile {result.lap_time_wall:.3f} s"
+        f"  GG-V map {lp.map_wall_time:.2f} s ({len(lp.ggv.speeds)} speeds), "
+        f"speed profile {lp.lap_wall_time:.3f} s"
     )
-    for line in result.warnings:
+    for line in lp.warnings:
         click.echo(f"warning: {line}", err=True)
     for path in result.files:
         click.echo(f"wrote {path}")
-    if result.ggv.n_failed:
+    if not lp.converged:
         raise SolverError(
-            f"{result.ggv.n_failed} GG point(s) did not converge; the lap used "
+            f"{lp.ggv.n_failed} GG point(s) did not converge; the lap used "
             "the converged ones only"
         )
 

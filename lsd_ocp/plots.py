@@ -106,8 +106,10 @@ def _pressure(res) -> np.ndarray:
     return np.concatenate([np.asarray(e.outputs["diff_u"]).ravel() for e in res.envelopes])
 
 
-def qss_lap(lap, track, path_speed: Path, path_map: Path, title: str = "") -> tuple[Path, Path]:
-    """Speed (and accelerations) against distance, and the track map coloured by speed."""
+def make_qss_speed_figure(lap, title: str = ""):
+    """The QSS lap (thesis Sec 5.3): speed with the cornering limit, and the tangential and
+    lateral accelerations, against distance.  ``lap`` has ``s``, ``U``, ``U_limit``, ``ax``,
+    ``ay`` and ``lap_time`` (:class:`lsd_ocp.qss.lap.QSSLap` or the API's QSS lap)."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     a1.plot(lap.s, lap.U, label="U")
     a1.plot(lap.s, np.minimum(lap.U_limit, lap.U.max() * 1.2), ":", lw=0.8, label="cornering limit")
@@ -121,7 +123,12 @@ def qss_lap(lap, track, path_speed: Path, path_map: Path, title: str = "") -> tu
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.suptitle(f"{title} QSS lap: {lap.lap_time:.3f} s")
-    p1 = _save(fig, path_speed)
+    return fig
+
+
+def make_qss_map_figure(lap, track, title: str = ""):
+    """The track map coloured by the QSS lap's speed (``track``: the
+    :class:`lsd_ocp.track.Track` geometry the lap was driven on)."""
     fig, ax = plt.subplots(figsize=(7, 7))
     x = np.interp(lap.s, track.s, track.x)
     y = np.interp(lap.s, track.s, track.y)
@@ -131,5 +138,4 @@ def qss_lap(lap, track, path_speed: Path, path_map: Path, title: str = "") -> tu
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"{title} speed along the line")
-    p2 = _save(fig, path_map)
-    return p1, p2
+    return fig

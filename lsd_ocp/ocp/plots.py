@@ -1,15 +1,19 @@
-"""PNG figures of a transient run (thesis Figs 7.2-7.6, 7.11): map, traces, wear energy."""
+"""Figures of transient runs (thesis Figs 7.2-7.6, 7.11): map, traces, wear energy.
+
+Each maker takes one or more :class:`~lsd_ocp.ocp.result.TransientResult` (overlaid, labelled
+by their ``mode``) and returns a matplotlib figure; nothing is written here (the study API's
+:meth:`lsd_ocp.api.Lap.save_plots` writes them as PNGs).
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from lsd_ocp.plots import _save, plt
+from lsd_ocp.plots import plt
 
-__all__ = ["traces", "track_map", "wear"]
+__all__ = ["make_map_figure", "make_traces_figure", "make_wear_figure"]
 
 
 def _edges(track: Any) -> tuple:
@@ -19,8 +23,9 @@ def _edges(track: Any) -> tuple:
     return xl, yl, xr, yr
 
 
-def track_map(results: list, track: Any, path: Path, title: str = "") -> Path:
-    """Racing lines on the track: coloured by speed (left) and by locked/slipping (right)."""
+def make_map_figure(results: list, track: Any, title: str = "") -> Any:
+    """Racing lines on the track (:class:`lsd_ocp.track.Track`): the first result coloured by
+    speed (left) and by locked/slipping (right, Fig 7.2), the others dashed."""
     from matplotlib.collections import LineCollection
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 6))
@@ -49,10 +54,10 @@ def track_map(results: list, track: Any, path: Path, title: str = "") -> Path:
     a2.legend(fontsize=8)
     a2.set_title("differential state")
     fig.suptitle(title)
-    return _save(fig, path)
+    return fig
 
 
-def traces(results: list, path: Path, title: str = "") -> Path:
+def make_traces_figure(results: list, title: str = "") -> Any:
     """Speed, steer, wheel torque, T_lock and wheel-speed difference against s (Figs 7.4-7.5)."""
     fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
     for res in results:
@@ -72,10 +77,10 @@ def traces(results: list, path: Path, title: str = "") -> Path:
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("s [m]")
     fig.suptitle(title)
-    return _save(fig, path)
+    return fig
 
 
-def wear(results: list, path: Path, title: str = "") -> Path:
+def make_wear_figure(results: list, title: str = "") -> Any:
     """Cumulative driven-wheel wear energy (Eq 7.40) against s (Fig 7.3)."""
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for res in results:
@@ -85,4 +90,4 @@ def wear(results: list, path: Path, title: str = "") -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
-    return _save(fig, path)
+    return fig
