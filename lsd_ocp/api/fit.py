@@ -48,6 +48,7 @@ from lsd_ocp.fit.plate_fit import (
     predict,
     speed_trend,
 )
+from lsd_ocp.plots import SAVEFIG
 
 __all__ = ["Fit", "fit_passive", "verify_failures"]
 
@@ -90,6 +91,8 @@ class Fit(Result):
     """
 
     kind: ClassVar[str] = "fit"
+    #: The PNG is saved as every lsd-ocp figure (120 dpi, tight box).
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG
 
     source: str
     cloud: Cloud
@@ -278,26 +281,12 @@ class Fit(Result):
 
     def plot(self, **options: Any) -> dict[str, Any]:
         """``{"": figure}``: the cloud (hollow: locked) and the fitted curves (Figs 5.24,
-        7.13); ``title=`` replaces the title.  Nothing is written."""
+        7.13); ``title=`` replaces the title.  Nothing is written (:meth:`save_plots` writes
+        ``<stem>.png``)."""
         from lsd_ocp.fit.plots import make_fit_figure
 
         return {"": make_fit_figure(self.cloud, self.curves, options.get("title")
                                     or self.title())}
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write the figure as ``<stem>.png`` (as ``fit-passive``: 120 dpi, tight box)."""
-        import matplotlib.pyplot as plt
-
-        from lsd_ocp.fit.plots import SAVE_OPTIONS
-
-        out = []
-        for name, fig in self.plot(**options).items():
-            png = Path(f"{stem}_{name}.png" if name else f"{stem}.png")
-            try:
-                out.append(results.save_figure(fig, png, **SAVE_OPTIONS))
-            finally:
-                plt.close(fig)
-        return out
 
     def report(self) -> str:
         """The report ``fit-passive`` prints: the cloud, the parameter table with the per-bin
@@ -629,19 +618,18 @@ def _verify_gg(cloud: Cloud, rf: results.ResultFile, text: str, plate: dict[str,
     envelope point converged and every area finite; unconverged points are left out of an
     area, so it is then not comparable), ``status`` and ``n_failed`` (points), ``wall_time``.
     """
-    from lsd_ocp.qss.pipeline import gg_solver, ggv_map
+    from lsd_ocp.api.gg import ggv
 
     car = _stored_car(text, str(cloud.source))
     speeds = [float(s) for s in cloud.bin_speeds]
+    friction = float(rf.group_attrs.get("envelope", {}).get("lambda_mu", 1.0))
     out: dict[str, Any] = {"metric": "gg_area", "units": "m^2/s^4", "speeds": speeds,
                            "optimal": [float(a) for a in rf.groups["envelope"]["area"].data],
                            "runs": {}}
     for name, diff in (("passive", plate), ("open", "open"), ("locked", "locked")):
         say(f"verify: GG-V map with the {name} differential")
         t0 = time.perf_counter()
-        cfg = car.with_diff(diff).config
-        gg_solver(cfg)
-        res = ggv_map(cfg, speeds=speeds)
+        res = ggv(car.with_diff(diff), speeds, friction=friction, check=False).envelopes
         out[name] = [float(e.area) for e in res.envelopes]
         n_points = sum(int(e.converged.size) for e in res.envelopes)
         n_failed = int(res.n_failed)
@@ -672,19 +660,25 @@ def _source_settings(cloud: Cloud) -> Any:
                          f"{first_error(exc)}") from None
 
 
-def _stored_track(text: str, where: str, diff: Any) -> tuple[Any, Any]:
-    """The source's track file (LapConfig) from its stored ``config_yaml`` with the
-    differential ``diff`` in its vehicle, and its geometry."""
+def _stored_track(text: str, where: str) -> tuple[Any, Any]:
+    """The source's track (:class:`~lsd_ocp.api.track.Track`) and car
+    (:class:`~lsd_ocp.api.car.Car`) from its stored ``config_yaml`` (a track file with its
+    vehicle, embedded files read)."""
+    from lsd_ocp.api.car import Car
+    from lsd_ocp.api.track import Track
+    from lsd_ocp.config.car import CarConfig
     from lsd_ocp.config.lap import LapConfig
     from lsd_ocp.config.loader import Source, parse_yaml, validate
     from lsd_ocp.config.track_file import build_lap_track
 
     data, lines = parse_yaml(text, "config_yaml")
     src = Source(files={(): Path(where)}, lines=dict(lines))
-    if diff is not None and isinstance(data, dict) and isinstance(data.get("vehicle"), dict):
-        data["vehicle"] = {**data["vehicle"], "differential": diff}
     cfg = validate(data, LapConfig, src)
-    return cfg, build_lap_track(where, cfg, src)
+    vehicle = data["vehicle"]
+    vsrc = Source(files={(): Path(where)},
+                  lines={k[1:]: n for k, n in src.lines.items() if k[:1] == ("vehicle",)})
+    car = Car(validate(vehicle, CarConfig, vsrc), vehicle, vsrc, None)
+    return Track(cfg, build_lap_track(where, cfg, src), text, Path(where)), car
 
 
 def _verify_lap(cloud: Cloud, text: str, plate: dict[str, Any],
@@ -696,12 +690,12 @@ def _verify_lap(cloud: Cloud, text: str, plate: dict[str, Any],
     passive problem then starts from the locked-axle solution (cold starts from the QSS guess
     failed on the bend, docs/fit.md), while open and locked ignore it.
     """
-    from lsd_ocp.ocp.strategy import resolve_mode, solve_lap
+    from lsd_ocp.api.lap import min_time_lap
 
     settings = _source_settings(cloud).model_copy(update={"warm_start": "locked"})
     friction = cloud.group_attrs.get("friction")
     friction = float(friction) if friction is not None else None
-    where = str(cloud.source)
+    track, car = _stored_track(text, str(cloud.source))
     out: dict[str, Any] = {"metric": "lap_time", "units": "s",
                            "optimal": float(cloud.group_attrs.get("lap_time", math.nan)),
                            "mesh_step": float(cloud.group_attrs.get("mesh_step", math.nan)),
@@ -709,21 +703,14 @@ def _verify_lap(cloud: Cloud, text: str, plate: dict[str, Any],
     for name in ("locked", "passive", "open"):
         say(f"verify: transient lap with the {name} differential")
         t0 = time.perf_counter()
-        cfg, track = _stored_track(text, where, plate if name == "passive" else None)
-        st = settings.model_copy(update={"diff": "car" if name == "passive" else name})
-        mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-        try:
-            lap = solve_lap(cfg.vehicle, track, st, mode=mode,
-                            friction=cfg.friction if friction is None else friction,
-                            progress=say).result
-        except InputError as exc:  # a setting of the source's transient section
-            raise InputError(f"{where}: {exc}") from None
+        lap = min_time_lap(track, car=car, diff=plate if name == "passive" else name,
+                           settings=settings, friction=friction, progress=say, check=False)
         if lap.converged:
             out[name] = float(lap.lap_time)
             run = {"converged": True, "status": lap.ipopt_status,
                    "iterations": int(lap.iterations), "solve_time": float(lap.solve_time)}
         else:
-            msg = (f"{cfg.name}: IPOPT did not converge ({lap.ipopt_status}, "
+            msg = (f"{lap.name}: IPOPT did not converge ({lap.ipopt_status}, "
                    f"{lap.iterations} iterations)")
             out[name] = math.nan
             out[f"{name}_error"] = msg

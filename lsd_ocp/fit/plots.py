@@ -10,10 +10,7 @@ import numpy as np
 
 import lsd_ocp.plots  # noqa: F401  (selects the Agg backend, as every lsd-ocp plot)
 
-__all__ = ["SAVE_OPTIONS", "make_fit_figure"]
-
-#: ``savefig`` options of the fit PNG (as every lsd-ocp plot: lsd_ocp.plots._save).
-SAVE_OPTIONS: dict[str, Any] = {"dpi": 120, "bbox_inches": "tight"}
+__all__ = ["make_fit_figure"]
 
 
 def make_fit_figure(cloud: Any, curves: dict[str, tuple[np.ndarray, np.ndarray]],
@@ -32,7 +29,7 @@ def make_fit_figure(cloud: Any, curves: dict[str, tuple[np.ndarray, np.ndarray]]
     Returns
     -------
     matplotlib.figure.Figure
-        Nothing is written; save it with :data:`SAVE_OPTIONS`.
+        Nothing is written; save it with :data:`lsd_ocp.plots.SAVEFIG`.
     """
     import matplotlib.pyplot as plt
 
