@@ -68,7 +68,7 @@ def test_trims_satisfy_the_qss_equations(plate):
     _, vm, _, _, grid, _ = plate
     m = grid.feasible
     for x, u, a in zip(grid.x[m][::3], grid.u[m][::3], grid.a_lt[m][::3], strict=True):
-        out = vm.function(x=x, u=u, a_lt=a, p=1.0)
+        out = vm.function(x=x, u=u, a_lt=a, friction=1.0)
         assert float(out["ax"]) == pytest.approx(a[0], abs=1e-6)
         assert float(out["ay"]) == pytest.approx(a[1], abs=1e-6)
         xd = np.asarray(out["xdot"]).ravel()

@@ -51,7 +51,7 @@ def _appendix_e(car, x, u, kappa, alpha, Fz, tyre):
     U0, V0, r0 = x[0], x[1], x[2]
     w = x[3:7]
     ks, al, fz = (ca.SX.sym(n) for n in ("k", "a", "fz"))
-    o = tyre(kappa=ks, alpha=al, Fz=fz, lambda_mu=1.0)
+    o = tyre(kappa=ks, alpha=al, Fz=fz, friction=1.0)
     d = ca.Function("d", [ks, al, fz], [ca.jacobian(o["Fx"], ks), ca.jacobian(o["Fy"], al)])
     Ck, Ca = np.zeros(4), np.zeros(4)
     for n in range(4):
@@ -133,8 +133,9 @@ def test_jacobian_matches_finite_differences(open_car):
         xp, xm = x.copy(), x.copy()
         xp[1 + j] += h
         xm[1 + j] -= h
-        Afd[:, j] = (np.asarray(f(x=xp, u=u, a_lt=a, p=1.0)["xdot"]).ravel()[1:7]
-                     - np.asarray(f(x=xm, u=u, a_lt=a, p=1.0)["xdot"]).ravel()[1:7]) / (2 * h)
+        fp = np.asarray(f(x=xp, u=u, a_lt=a, friction=1.0)["xdot"]).ravel()[1:7]
+        fm = np.asarray(f(x=xm, u=u, a_lt=a, friction=1.0)["xdot"]).ravel()[1:7]
+        Afd[:, j] = (fp - fm) / (2 * h)
     assert np.allclose(A[0], Afd, rtol=1e-5, atol=1e-4 * np.abs(Afd).max())
 
 

@@ -72,7 +72,7 @@ def test_dae_load_transfer_consistent(run):
     for k in range(0, len(res.t), 97):
         x = np.r_[res.U[k], res.V[k], res.r[k], res.omega[k]]
         u = np.r_[res.delta[k], max(res.u_tb[k], 0.0), max(-res.u_tb[k], 0.0)]
-        out = f(x=x, u=u, a_lt=[res.ax[k], res.ay[k]], p=1.0)
+        out = f(x=x, u=u, a_lt=[res.ax[k], res.ay[k]], friction=1.0)
         assert float(out["ax"]) == pytest.approx(res.ax[k], abs=1e-8)
         assert float(out["ay"]) == pytest.approx(res.ay[k], abs=1e-8)
 

@@ -113,7 +113,7 @@ def test_steady_state_loads_are_equilibrium_and_match_7dof(car, tyre):
 
     def res(zz):
         x7 = ca.vertcat(U, zz[0], zz[1], zz[3:7])
-        o = vm.function(x=x7, u=ca.vertcat(delta, zz[2], 0.0), a_lt=zz[7:9], p=1.0)
+        o = vm.function(x=x7, u=ca.vertcat(delta, zz[2], 0.0), a_lt=zz[7:9], friction=1.0)
         return ca.vertcat(o["xdot"][:7], zz[7:9] - ca.vertcat(o["ax"], o["ay"]))
 
     z7 = _solve(res, [z[0], z[1], 0.1, *z[3:7], out["ax"][0], out["ay"][0]])
@@ -126,7 +126,7 @@ def test_steady_state_loads_are_equilibrium_and_match_7dof(car, tyre):
 
 
 def _call_7(vm, x, u, a_lt):
-    res = vm.function(x=ca.DM(x), u=ca.DM(u), a_lt=ca.DM(a_lt), p=1.0)
+    res = vm.function(x=ca.DM(x), u=ca.DM(u), a_lt=ca.DM(a_lt), friction=1.0)
     return {k: np.array(v, dtype=float).ravel() for k, v in res.items()}
 
 

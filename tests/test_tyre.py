@@ -66,8 +66,8 @@ def mf_equivalent(s: dict, lateral_sign: float = -1.0, family: str = "PAC2002"):
     return tir_from_coefficients(coeffs, fnomin=s["Fz0"], family=family)
 
 
-def fx_fy(cfg, kappa, alpha, fz, lam=1.0, **kw):
-    fx, fy = T.tyre_forces(cfg, kappa, alpha, fz, lam, **kw)
+def fx_fy(cfg, kappa, alpha, fz, friction=1.0, **kw):
+    fx, fy = T.tyre_forces(cfg, kappa, alpha, fz, friction, **kw)
     return float(fx), float(fy)
 
 
@@ -330,16 +330,17 @@ def test_real_tir_sign_and_stiffness(path):
 # friction scaling
 
 
-def test_lambda_mu_scales_peaks_simplified():
-    # F.7, F.12: lambda_mu multiplies D; the slip stiffness K is unchanged (B = K/(C D Fz)).
+def test_friction_scales_peaks_simplified():
+    # F.7, F.12: friction (λμ, Sec 7.3.1) multiplies D; the slip stiffness K is unchanged
+    # (B = K/(C D Fz)).
     base = simple_cfg()
     half = simple_cfg(lambda_mu_x=0.7, lambda_mu_y=0.85)
     for fz in (1500.0, 4000.0):
         for smooth, rel in ((False, 1e-7), (True, 1e-5)):  # smooth: EPS_SLIP^2/(2 sigma*^2)
             p0 = T.peak_values(base, fz, smooth=smooth)
             p1 = T.peak_values(half, fz, smooth=smooth)
-            p2 = T.peak_values(base, fz, lambda_mu=0.7, smooth=smooth)
-            p3 = T.peak_values(half, fz, lambda_mu=0.5, smooth=smooth)
+            p2 = T.peak_values(base, fz, friction=0.7, smooth=smooth)
+            p3 = T.peak_values(half, fz, friction=0.5, smooth=smooth)
             assert p1["mu_x"] == pytest.approx(0.7 * p0["mu_x"], rel=rel)
             assert p1["mu_y"] == pytest.approx(0.85 * p0["mu_y"], rel=rel)
             assert p2["mu_x"] == pytest.approx(0.7 * p0["mu_x"], rel=rel)
@@ -353,13 +354,13 @@ def test_lambda_mu_scales_peaks_simplified():
 
 
 @pytest.mark.parametrize("path", TIR_FILES, ids=lambda p: p.name)
-def test_lmux_lmuy_lambda_mu_scale_peaks_mf(path):
+def test_lmux_lmuy_friction_scale_peaks_mf(path):
     # PAC2002: Dx, S_Vx scale with LMUX and Dy, S_Vy with LMUY (4.E13, 4.E18, 4.E23, 4.E29),
-    # so the pure-slip peak D + S_V scales in proportion; lambda_mu multiplies both.
+    # so the pure-slip peak D + S_V scales in proportion; friction multiplies both.
     fz = read_tir(path).fnomin
     p0 = T.peak_values(MFTyreConfig(model="mf", tir=path), fz)
     p1 = T.peak_values(MFTyreConfig(model="mf", tir=path, scaling={"LMUX": 0.8, "lmuy": 0.9}), fz)
-    p2 = T.peak_values(MFTyreConfig(model="mf", tir=path), fz, lambda_mu=0.7)
+    p2 = T.peak_values(MFTyreConfig(model="mf", tir=path), fz, friction=0.7)
     assert p1["mu_x"] == pytest.approx(0.8 * p0["mu_x"], rel=1e-7)
     assert p1["mu_y"] == pytest.approx(0.9 * p0["mu_y"], rel=1e-7)
     assert p2["mu_x"] == pytest.approx(0.7 * p0["mu_x"], rel=1e-7)
@@ -432,7 +433,7 @@ def test_slip_stiffness_at_zero_slip_simplified():
 def test_function_interface_and_map():
     f = T.build_tyre_function(slick())
     assert f.name() == "tyre"
-    assert f.name_in() == ["kappa", "alpha", "Fz", "lambda_mu"]
+    assert f.name_in() == ["kappa", "alpha", "Fz", "friction"]
     assert f.name_out() == ["Fx", "Fy"]
     assert not f.has_free()
     assert all(f.size_in(i) == (1, 1) for i in range(4))
@@ -440,10 +441,10 @@ def test_function_interface_and_map():
     k = [0.05, -0.1, 0.0, 0.2]
     a = [0.02, 0.0, -0.1, 0.05]
     fz = [2500.0, 3500.0, 1000.0, 4500.0]
-    lm = [1.0, 0.85, 0.7, 1.0]
-    out = f4(kappa=ca.DM(k).T, alpha=ca.DM(a).T, Fz=ca.DM(fz).T, lambda_mu=ca.DM(lm).T)
+    fr = [1.0, 0.85, 0.7, 1.0]
+    out = f4(kappa=ca.DM(k).T, alpha=ca.DM(a).T, Fz=ca.DM(fz).T, friction=ca.DM(fr).T)
     for i in range(4):
-        fx, fy = fx_fy(slick(), k[i], a[i], fz[i], lm[i])
+        fx, fy = fx_fy(slick(), k[i], a[i], fz[i], fr[i])
         assert float(out["Fx"][i]) == pytest.approx(fx, rel=1e-12, abs=1e-12)
         assert float(out["Fy"][i]) == pytest.approx(fy, rel=1e-12, abs=1e-12)
 

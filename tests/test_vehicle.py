@@ -54,8 +54,8 @@ def models(car, tyre):
     return out
 
 
-def _call(vm, x, u, a_lt=(0.0, 0.0), lam=1.0) -> dict:
-    res = vm.function(x=ca.DM(x), u=ca.DM(u), a_lt=ca.DM(a_lt), p=lam)
+def _call(vm, x, u, a_lt=(0.0, 0.0), friction=1.0) -> dict:
+    res = vm.function(x=ca.DM(x), u=ca.DM(u), a_lt=ca.DM(a_lt), friction=friction)
     return {k: np.array(v, dtype=float).ravel() for k, v in res.items()}
 
 
@@ -83,7 +83,7 @@ def _steady_turn(vm, U: float, delta: float, guess_r: float, bias_input: bool = 
         alt = z[7:9]
         x = ca.vertcat(U, V, r, om)
         u = ca.vertcat(delta, thr, 0.0) if not bias_input else ca.vertcat(delta, thr, 0.0, z[9])
-        out = vm.function(x=x, u=u, a_lt=alt, p=1.0)
+        out = vm.function(x=x, u=u, a_lt=alt, friction=1.0)
         eqs = [out["xdot"][:7], alt - ca.vertcat(out["ax"], out["ay"])]
         if bias_input:
             eqs.append(om[2] - om[3])
@@ -123,7 +123,7 @@ def test_straight_trim_drive_torque_balances_drag(car, models, U):
 
     def res(z):
         x = ca.vertcat(U, 0.0, 0.0, z[1:5])
-        out = vm.function(x=x, u=ca.vertcat(0.0, z[0], 0.0), a_lt=ca.DM([0.0, 0.0]), p=1.0)
+        out = vm.function(x=x, u=ca.vertcat(0.0, z[0], 0.0), a_lt=ca.DM([0.0, 0.0]), friction=1.0)
         return ca.vertcat(out["xdot"][0], out["xdot"][3:7])
 
     z = _solve(res, [0.1, *(U / R)])
@@ -152,7 +152,7 @@ def test_fwd_layout_drives_the_front_axle(tyre):
 
     def res(z):
         out = vm.function(x=ca.vertcat(U, 0.0, 0.0, z[1:5]), u=ca.vertcat(0.0, z[0], 0.0),
-                          a_lt=ca.DM([0.0, 0.0]), p=1.0)
+                          a_lt=ca.DM([0.0, 0.0]), friction=1.0)
         return ca.vertcat(out["xdot"][0], out["xdot"][3:7])
 
     z = _solve(res, [0.1, *(U / R)])
@@ -182,7 +182,7 @@ def test_open_diff_equal_torques_whatever_dw(models):
 def _wheel_trim(vm, x_chassis, u, a_lt):
     """Wheel speeds with omega_dot = 0 at a fixed chassis state and inputs (QSS wheel trim)."""
     def res(z):
-        out = vm.function(x=ca.vertcat(*x_chassis, z), u=ca.DM(u), a_lt=ca.DM(a_lt), p=1.0)
+        out = vm.function(x=ca.vertcat(*x_chassis, z), u=ca.DM(u), a_lt=ca.DM(a_lt), friction=1.0)
         return out["xdot"][3:7]
 
     cp = chassis_params(vm.car)
@@ -316,9 +316,9 @@ def test_jacobians_match_finite_differences(models, kind):
     for _ in range(3):
         x, u, a_lt = _random_state(vm)
         x0, u0 = np.array(x), np.array(u)
-        _fd_check(lambda xx, u0=u0, a=a_lt: vm.function(x=xx, u=u0, a_lt=a, p=1.0)["xdot"],
+        _fd_check(lambda xx, u0=u0, a=a_lt: vm.function(x=xx, u=u0, a_lt=a, friction=1.0)["xdot"],
                   x0, vm.x_scale)
-        _fd_check(lambda uu, x0=x0, a=a_lt: vm.function(x=x0, u=uu, a_lt=a, p=1.0)["xdot"],
+        _fd_check(lambda uu, x0=x0, a=a_lt: vm.function(x=x0, u=uu, a_lt=a, friction=1.0)["xdot"],
                   u0, vm.u_scale)
 
 
@@ -327,11 +327,12 @@ def test_sx_and_mx_agree(car, tyre, models):
     vm_mx = build_vehicle(car, tyre, vm_sx.diff, symbolic="MX")
     assert vm_mx.function.is_a("MXFunction")
     xs, us, al = (ca.MX.sym("x", vm_sx.n_x), ca.MX.sym("u", vm_sx.n_u), ca.MX.sym("a", 2))
-    f_wrap = ca.Function("w", [xs, us, al], [vm_sx.function(x=xs, u=us, a_lt=al, p=1.0)["xdot"]])
+    xdot = vm_sx.function(x=xs, u=us, a_lt=al, friction=1.0)["xdot"]
+    f_wrap = ca.Function("w", [xs, us, al], [xdot])
     for _ in range(5):
         x, u, a_lt = _random_state(vm_sx)
-        o1 = _call(vm_sx, x, u, a_lt, lam=0.9)
-        o2 = _call(vm_mx, x, u, a_lt, lam=0.9)
+        o1 = _call(vm_sx, x, u, a_lt, friction=0.9)
+        o2 = _call(vm_mx, x, u, a_lt, friction=0.9)
         for k in VEHICLE_OUTPUTS:
             np.testing.assert_allclose(o2[k], o1[k], rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(np.array(f_wrap(x, u, a_lt)).ravel(),
@@ -339,11 +340,11 @@ def test_sx_and_mx_agree(car, tyre, models):
 
 
 def test_friction_scale_scales_grip(models):
-    """lambda_mu < 1 lowers the saturated tyre force (road friction, Sec 7.3.1)."""
+    """friction (λμ) < 1 lowers the saturated tyre force (road friction, Sec 7.3.1)."""
     vm = models["plate"]
     x = [30.0, 0.0, 0.0, 100.0, 100.0, 130.0, 130.0]  # rear wheels spinning hard
-    f1 = _call(vm, x, [0.0, 1.0, 0.0], lam=1.0)["Fx"][2]
-    f07 = _call(vm, x, [0.0, 1.0, 0.0], lam=0.7)["Fx"][2]
+    f1 = _call(vm, x, [0.0, 1.0, 0.0], friction=1.0)["Fx"][2]
+    f07 = _call(vm, x, [0.0, 1.0, 0.0], friction=0.7)["Fx"][2]
     assert 0.6 * f1 < f07 < 0.8 * f1
 
 
@@ -538,7 +539,7 @@ def test_diff_input_torque_drive_and_coast(models):
 def test_build_from_config_and_layout(car, tyre):
     vm = build_vehicle_from_config(car)
     assert vm.function.name() == "vehicle"
-    assert vm.function.name_in() == ["x", "u", "a_lt", "p"]
+    assert vm.function.name_in() == ["x", "u", "a_lt", "friction"]
     assert vm.function.name_out() == list(VEHICLE_OUTPUTS)
     assert vm.n_x == 7 + vm.diff.n_x and vm.n_u == 3 + vm.diff.n_u
     assert len(vm.x_scale) == vm.n_x and len(vm.u_scale) == vm.n_u

@@ -274,7 +274,7 @@ def _transient_equations(x, u, kap, friction, cp: ChassisParams, lp: LoadParams,
 
     kappa, alpha = slips(U, V, r, omega, delta, cp)
     res = tyre.map(4)(kappa=ca.horzcat(*kappa), alpha=ca.horzcat(*alpha), Fz=ca.horzcat(*Fz),
-                      lambda_mu=ca.repmat(friction, 1, 4))
+                      friction=ca.repmat(friction, 1, 4))
     Fx = [res["Fx"][i] for i in range(4)]
     Fy = [res["Fy"][i] for i in range(4)]
 

@@ -15,8 +15,8 @@ The vehicle uses the thesis' SAE axes (x forward, y right, z down; wheels 1 FL, 
 ``Fz``
     normal load, N, positive in compression.  It may reach zero or go negative (wheel lift):
     the models floor it smoothly at 0 (:data:`EPS_FZ`), so forces vanish and stay finite.
-``lambda_mu``
-    road friction scale (thesis Sec 7.3.1): multiplies both friction peaks on top of the
+``friction``
+    road friction scale λμ (thesis Sec 7.3.1): multiplies both friction peaks on top of the
     config's own lambda_mu_x / lambda_mu_y or LMUX / LMUY.  1.0 is the nominal road; > 0.
 
 and returns ``Fx`` (along the wheel's x axis) and ``Fy`` (along the wheel's y axis, y right),
@@ -206,7 +206,7 @@ def _check_gamma_zero(gamma: Any) -> None:
 # simplified Magic Formula (thesis App. F)
 
 
-def simplified_forces(p: SimplifiedParams, kappa, alpha, Fz, lambda_mu=1.0, *, smooth=True):
+def simplified_forces(p: SimplifiedParams, kappa, alpha, Fz, friction=1.0, *, smooth=True):
     """Simplified combined-slip Magic Formula, thesis App. F, Eq F.1-F.14.
 
     Parameters
@@ -214,7 +214,7 @@ def simplified_forces(p: SimplifiedParams, kappa, alpha, Fz, lambda_mu=1.0, *, s
     p : SimplifiedParams
         Coefficients of Table F.1 (pKy1 > 0 in the lsd-ocp convention).
     kappa : slip ratio, - ; alpha : slip angle, rad ; Fz : normal load, N ;
-    lambda_mu : road friction scale, - (multiplies lambda_mu_x and lambda_mu_y).
+    friction : road friction scale, - (multiplies lambda_mu_x and lambda_mu_y).
     smooth : bool
         True (default) regularises the 0/0 at zero slip (:data:`EPS_SLIP`), kappa = -1
         (:data:`EPS_LOCK`) and Fz <= 0 (:data:`EPS_FZ`); False gives the exact formulae
@@ -241,11 +241,11 @@ def simplified_forces(p: SimplifiedParams, kappa, alpha, Fz, lambda_mu=1.0, *, s
     sig = ca.sqrt(sx * sx + sy * sy + eps2)
     dfz = (fz - p.Fz0) / p.Fz0  # F.4
     # longitudinal, F.5-F.9 (B_x = K_x / (C_x D_x Fz) with K_x / Fz = pKx1 exp(pKx3 dfz))
-    Dx = (p.pDx1 + p.pDx2 * dfz) * p.lambda_mu_x * lambda_mu
+    Dx = (p.pDx1 + p.pDx2 * dfz) * p.lambda_mu_x * friction
     Bx = p.pKx1 * ca.exp(p.pKx3 * dfz) / (p.pCx1 * Dx)
     # lateral, F.10-F.14
     Ky = p.pKy1 * p.Fz0 * ca.sin(2.0 * ca.atan(fz / (p.pKy2 * p.Fz0)))
-    Dy = (p.pDy1 + p.pDy2 * dfz) * p.lambda_mu_y * lambda_mu
+    Dy = (p.pDy1 + p.pDy2 * dfz) * p.lambda_mu_y * friction
     By = Ky / (p.pCy1 * Dy * fz)
     Fx = sx / sig * magic_formula(sig, Bx, p.pCx1, Dx * fz, p.pEx1)  # F.2
     Fy = sy / sig * magic_formula(sig, By, p.pCy1, Dy * fz, p.pEy1)  # F.3
@@ -257,7 +257,7 @@ def simplified_forces(p: SimplifiedParams, kappa, alpha, Fz, lambda_mu=1.0, *, s
 
 
 def mf_file_frame(
-    p: MFParams, kappa, alpha, Fz, lambda_mu=1.0, gamma=0.0, *, smooth=True
+    p: MFParams, kappa, alpha, Fz, friction=1.0, gamma=0.0, *, smooth=True
 ) -> dict[str, Any]:
     """Full Magic Formula Fx, Fy in the ``.tir`` file's own lateral convention.
 
@@ -270,7 +270,7 @@ def mf_file_frame(
     ----------
     p : MFParams
     kappa : slip ratio, - ; alpha : slip angle, rad (alpha* = tan(alpha), 4.E3) ;
-    Fz : load, N ; lambda_mu : road friction scale (multiplies LMUX and LMUY), - ;
+    Fz : load, N ; friction : road friction scale (multiplies LMUX and LMUY), - ;
     gamma : inclination angle, rad (gamma* = sin(gamma) for MF 6.1, 4.E4; gamma for PAC2002) ;
     smooth : see module docstring.
 
@@ -288,8 +288,8 @@ def mf_file_frame(
     dfz = (fz - fz0) / fz0  # 4.E2a
     dpi = p.tir.dpi  # 4.E2b (0 unless INFLPRES and NOMPRES are given, MF 6.1 only)
     a_s = ca.tan(alpha)  # 4.E3
-    lmux = c["LMUX"] * lambda_mu  # LMUX* (4.E7 with LMUV unused) times the road scale
-    lmuy = c["LMUY"] * lambda_mu
+    lmux = c["LMUX"] * friction  # LMUX* (4.E7 with LMUV unused) times the road scale
+    lmuy = c["LMUY"] * friction
     if mf61:
         g_s = ca.sin(gamma)  # 4.E4
         g_x = gamma
@@ -414,7 +414,7 @@ def _cos_weight(x, B, C, E):
     return ca.cos(C * ca.atan(bx - E * (bx - ca.atan(bx))))
 
 
-def mf_forces(p: MFParams, kappa, alpha, Fz, lambda_mu=1.0, gamma=0.0, *, smooth=True):
+def mf_forces(p: MFParams, kappa, alpha, Fz, friction=1.0, gamma=0.0, *, smooth=True):
     """Full Magic Formula combined-slip Fx, Fy (N) in the lsd-ocp convention.
 
     ``Fy = s * Fy_file`` with s = :attr:`TirData.lateral_sign` (-1 for ISO/TYDEX-W files,
@@ -424,10 +424,10 @@ def mf_forces(p: MFParams, kappa, alpha, Fz, lambda_mu=1.0, gamma=0.0, *, smooth
     Arguments as :func:`mf_file_frame`.
     """
     s = p.tir.lateral_sign
-    r = mf_file_frame(p, kappa, alpha, Fz, lambda_mu, gamma, smooth=smooth)
+    r = mf_file_frame(p, kappa, alpha, Fz, friction, gamma, smooth=smooth)
     if not p.symmetric:
         return r["Fx"], s * r["Fy"]
-    m = mf_file_frame(p, kappa, -alpha, Fz, lambda_mu, -gamma, smooth=smooth)
+    m = mf_file_frame(p, kappa, -alpha, Fz, friction, -gamma, smooth=smooth)
     return 0.5 * (r["Fx"] + m["Fx"]), 0.5 * s * (r["Fy"] - m["Fy"])
 
 
@@ -435,14 +435,14 @@ def mf_forces(p: MFParams, kappa, alpha, Fz, lambda_mu=1.0, gamma=0.0, *, smooth
 # public entry points
 
 
-def tyre_forces(cfg_or_params: Any, kappa, alpha, Fz, lambda_mu=1.0, *, gamma=0.0, smooth=True):
+def tyre_forces(cfg_or_params: Any, kappa, alpha, Fz, friction=1.0, *, gamma=0.0, smooth=True):
     """Tyre forces (Fx, Fy), N, of any tyre config; a pure function of floats, SX or MX.
 
     Parameters
     ----------
     cfg_or_params : SimplifiedTyreConfig, MFTyreConfig, SimplifiedParams, MFParams or TirData
     kappa : slip ratio (R omega - U)/U, - ; alpha : slip angle, rad (positive gives Fy > 0) ;
-    Fz : normal load, N (compression positive) ; lambda_mu : road friction scale, - ;
+    Fz : normal load, N (compression positive) ; friction : road friction scale, - ;
     gamma : inclination angle, rad (full MF only; the simplified model requires 0) ;
     smooth : use the smooth approximations (default) or the exact piecewise formulae.
 
@@ -453,21 +453,21 @@ def tyre_forces(cfg_or_params: Any, kappa, alpha, Fz, lambda_mu=1.0, *, gamma=0.
     p = tyre_params(cfg_or_params)
     if isinstance(p, SimplifiedParams):
         _check_gamma_zero(gamma)
-        return simplified_forces(p, kappa, alpha, Fz, lambda_mu, smooth=smooth)
-    return mf_forces(p, kappa, alpha, Fz, lambda_mu, gamma, smooth=smooth)
+        return simplified_forces(p, kappa, alpha, Fz, friction, smooth=smooth)
+    return mf_forces(p, kappa, alpha, Fz, friction, gamma, smooth=smooth)
 
 
 def build_tyre_function(cfg: Any) -> ca.Function:
     """The tyre model as one scalar SX ``casadi.Function`` named ``"tyre"``.
 
-    Inputs ``kappa`` (-), ``alpha`` (rad), ``Fz`` (N), ``lambda_mu`` (-); outputs ``Fx``,
+    Inputs ``kappa`` (-), ``alpha`` (rad), ``Fz`` (N), ``friction`` (-); outputs ``Fx``,
     ``Fy`` (N), in the lsd-ocp convention (module docstring), camber 0.  Map it over the
     corners with ``tyre.map(4)``.
     """
-    k, a, fz, lm = (ca.SX.sym(n) for n in ("kappa", "alpha", "Fz", "lambda_mu"))
-    Fx, Fy = tyre_forces(cfg, k, a, fz, lm)
+    k, a, fz, fr = (ca.SX.sym(n) for n in ("kappa", "alpha", "Fz", "friction"))
+    Fx, Fy = tyre_forces(cfg, k, a, fz, fr)
     f = ca.Function(
-        "tyre", [k, a, fz, lm], [Fx, Fy], ["kappa", "alpha", "Fz", "lambda_mu"], ["Fx", "Fy"]
+        "tyre", [k, a, fz, fr], [Fx, Fy], ["kappa", "alpha", "Fz", "friction"], ["Fx", "Fy"]
     )
     if f.has_free():
         raise RuntimeError(f"tyre Function has free symbols: {f.get_free()}")
@@ -493,14 +493,14 @@ def _argmax(fun, lo: float, hi: float, n: int = 401) -> tuple[float, float]:
 
 
 def peak_values(
-    cfg: Any, Fz: float, lambda_mu: float = 1.0, *, smooth: bool = True
+    cfg: Any, Fz: float, friction: float = 1.0, *, smooth: bool = True
 ) -> dict[str, float]:
     """Pure-slip peak friction and where it occurs, found numerically (camber 0).
 
     Parameters
     ----------
     cfg : a tyre config or params (see :func:`tyre_params`); Fz : normal load, N ;
-    lambda_mu : road friction scale, - ; smooth : as in :func:`tyre_forces` (the slopes
+    friction : road friction scale, - ; smooth : as in :func:`tyre_forces` (the slopes
     ``Kx``, ``Ky`` at zero slip need ``smooth=True`` for the simplified model).
 
     Returns
@@ -514,7 +514,7 @@ def peak_values(
         ``Fz`` (N).  A peak at an end of its range means the curve has no interior maximum.
     """
     k, a = ca.SX.sym("kappa"), ca.SX.sym("alpha")
-    Fx, Fy = tyre_forces(cfg, k, a, float(Fz), float(lambda_mu), smooth=smooth)
+    Fx, Fy = tyre_forces(cfg, k, a, float(Fz), float(friction), smooth=smooth)
     jac = ca.Function("tyre_jac", [k, a], [ca.jacobian(Fx, k), ca.jacobian(Fy, a)])
     fx = ca.Function("fx", [k], [ca.substitute(Fx, a, 0.0)])
     fy = ca.Function("fy", [a], [ca.substitute(Fy, k, 0.0)])

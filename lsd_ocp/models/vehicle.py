@@ -287,7 +287,7 @@ def build_vehicle(car, tyre: ca.Function, diff, *, bias: Literal["model", "input
     car : CarConfig
         Validated car configuration.
     tyre : casadi.Function
-        ``"tyre"`` with scalar inputs ``kappa, alpha, Fz, lambda_mu`` and outputs ``Fx, Fy``;
+        ``"tyre"`` with scalar inputs ``kappa, alpha, Fz, friction`` and outputs ``Fx, Fy``;
         evaluated on all four corners with ``tyre.map(4)``.
     diff : DiffModel
         Differential model whose ``function`` has inputs ``T_in, dw, x, u`` and outputs
@@ -311,7 +311,7 @@ def build_vehicle(car, tyre: ca.Function, diff, *, bias: Literal["model", "input
           then the diff's inputs or ``T_bias`` [Nm];
         - ``a_lt`` (2): ``[a_x, a_y]`` [m/s^2] used by the quasi-static load transfer
           (Eq 4.5-4.11 with ``U_dot -> a_x`` and ``U r -> a_y``);
-        - ``p`` (1): ``friction``, the road friction scale [-].
+        - ``friction`` (1): the road friction scale λμ (Sec 7.3.1) [-].
 
         Outputs (wheel vectors in order FL, FR, RL, RR): ``xdot``; ``ax = U_dot - V r`` and
         ``ay = V_dot + U r`` [m/s^2] (Eq 4.1-4.2); ``Fz`` [N]; ``kappa`` [-]; ``alpha`` [rad];
@@ -346,10 +346,10 @@ def build_vehicle(car, tyre: ca.Function, diff, *, bias: Literal["model", "input
     x = S.sym("x", 7 + n_xd)
     u = S.sym("u", n_u)
     a_lt = S.sym("a_lt", 2)
-    p = S.sym("p", 1)
-    outs = _vehicle_equations(x, u, a_lt, p, cp, lp, pt, tyre, diff, bias)
-    f = ca.Function("vehicle", [x, u, a_lt, p], [outs[k] for k in VEHICLE_OUTPUTS],
-                    ["x", "u", "a_lt", "p"], list(VEHICLE_OUTPUTS))
+    friction = S.sym("friction", 1)
+    outs = _vehicle_equations(x, u, a_lt, friction, cp, lp, pt, tyre, diff, bias)
+    f = ca.Function("vehicle", [x, u, a_lt, friction], [outs[k] for k in VEHICLE_OUTPUTS],
+                    ["x", "u", "a_lt", "friction"], list(VEHICLE_OUTPUTS))
     if f.has_free():
         raise RuntimeError(f"vehicle Function has free symbols: {f.get_free()}")
 
@@ -385,14 +385,13 @@ def build_vehicle(car, tyre: ca.Function, diff, *, bias: Literal["model", "input
     )
 
 
-def _vehicle_equations(x, u, a_lt, p, cp: ChassisParams, lp: LoadParams, pt: Powertrain,
+def _vehicle_equations(x, u, a_lt, friction, cp: ChassisParams, lp: LoadParams, pt: Powertrain,
                        tyre: ca.Function, diff, bias: str) -> dict:
     """Symbolic 7-DOF equations; returns a dict of named outputs (see :func:`build_vehicle`)."""
     U, V, r = x[0], x[1], x[2]
     omega = [x[3 + n] for n in range(4)]
     x_d = x[7:]
     delta, throttle, brake = u[0], u[1], u[2]
-    friction = p[0]
     il, ir = pt.driven
     R_d = cp.radii[il]
     t_d = cp.t_r if pt.layout == "rwd" else cp.t_f
@@ -403,7 +402,7 @@ def _vehicle_equations(x, u, a_lt, p, cp: ChassisParams, lp: LoadParams, pt: Pow
     kappa, alpha = slips(U, V, r, omega, delta, cp)
     tyre4 = tyre.map(4)
     res = tyre4(kappa=ca.horzcat(*kappa), alpha=ca.horzcat(*alpha), Fz=ca.horzcat(*Fz),
-                lambda_mu=ca.repmat(friction, 1, 4))
+                friction=ca.repmat(friction, 1, 4))
     Fx = [res["Fx"][n] for n in range(4)]
     Fy = [res["Fy"][n] for n in range(4)]
 

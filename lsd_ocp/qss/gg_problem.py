@@ -139,7 +139,7 @@ def build_gg_problem(
     brake = smooth_relu(-u_tb, EPS_UNIT)
     x = ca.vertcat(U, V, r, omega)
     u = ca.vertcat(delta, throttle, brake, extra)
-    out = vm.function(x=x, u=u, a_lt=ca.vertcat(ax_t, ay_t), p=friction)
+    out = vm.function(x=x, u=u, a_lt=ca.vertcat(ax_t, ay_t), friction=friction)
     xdot, kappa, alpha, Fz = out["xdot"], out["kappa"], out["alpha"], out["Fz"]
     Udot = ax_t + V * r
 
@@ -153,7 +153,7 @@ def build_gg_problem(
         g_eq.append((omega[i] - omega[j]) * R[i])
         g_names.append("locked")
 
-    dfy = tyre.factory("dFy_dalpha", ["kappa", "alpha", "Fz", "lambda_mu"], ["jac:Fy:alpha"])
+    dfy = tyre.factory("dFy_dalpha", ["kappa", "alpha", "Fz", "friction"], ["jac:Fy:alpha"])
     outside, inside = ((0, 2), (1, 3)) if side == 1 else ((1, 3), (0, 2))
     # dFy/dalpha / Fz of each outside tyre: positive before the force peak.  (The slope of an
     # odd force curve is even in alpha, so the same test holds in left-hand turns.)

@@ -40,19 +40,19 @@ SINGULAR_COND = 1e12
 
 
 def build_linearisation(vm) -> ca.Function:
-    """The Function ``linearise(x, u, a_lt, p) -> (A, B, xdot)`` at fixed ``U = x[0]``.
+    """The Function ``linearise(x, u, a_lt, friction) -> (A, B, xdot)`` at fixed ``U = x[0]``.
 
     Parameters
     ----------
     vm : VehicleModel
-        A built vehicle model (``function`` with inputs ``x, u, a_lt, p``).
+        A built vehicle model (``function`` with inputs ``x, u, a_lt, friction``).
 
     Returns
     -------
     casadi.Function
         Inputs as the vehicle Function: ``x`` [U m/s, V m/s, r rad/s, omega1..4 rad/s, diff
         states], ``u`` [delta rad, throttle -, brake -, diff inputs], ``a_lt`` [ax, ay m/s^2],
-        ``p`` [friction].  Outputs ``A`` (n x n, n = n_x - 1, states V, r, omega1..4, diff
+        ``friction`` [-].  Outputs ``A`` (n x n, n = n_x - 1, states V, r, omega1..4, diff
         states; units of d(state_i dot)/d(state_j)), ``B`` (n x n_u; the first column is the
         steer input, [state unit / s / rad]) and ``xdot`` (n) at the point.
     """
@@ -60,13 +60,12 @@ def build_linearisation(vm) -> ca.Function:
     x = ca.SX.sym("x", vm.n_x)
     u = ca.SX.sym("u", vm.n_u)
     a = ca.SX.sym("a_lt", 2)
-    p = ca.SX.sym("p", 1)
-    xdot = f(x=x, u=u, a_lt=a, p=p)["xdot"][1:]
+    friction = ca.SX.sym("friction", 1)
+    xdot = f(x=x, u=u, a_lt=a, friction=friction)["xdot"][1:]
     A = ca.jacobian(xdot, x[1:])
     B = ca.jacobian(xdot, u)
-    fn = ca.Function(
-        "linearise", [x, u, a, p], [A, B, xdot], ["x", "u", "a_lt", "p"], ["A", "B", "xdot"]
-    )
+    fn = ca.Function("linearise", [x, u, a, friction], [A, B, xdot],
+                     ["x", "u", "a_lt", "friction"], ["A", "B", "xdot"])
     if fn.has_free():
         raise RuntimeError(f"linearise has free symbols: {fn.get_free()}")
     return fn

@@ -106,7 +106,7 @@ class Simulator:
         x = ca.SX.sym("x", n_x + 3)
         z = ca.SX.sym("z", 2)
         p = ca.SX.sym("p", n_u + 1)
-        out = vm.function(x=x[:n_x], u=p[:n_u], a_lt=z, p=p[n_u])
+        out = vm.function(x=x[:n_x], u=p[:n_u], a_lt=z, friction=p[n_u])
         U, V, r, psi = x[0], x[1], x[2], x[n_x + 2]
         ode = ca.vertcat(
             out["xdot"],
