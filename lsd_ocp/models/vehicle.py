@@ -209,7 +209,7 @@ class VehicleModel:
     Attributes
     ----------
     function : casadi.Function
-        ``"vehicle"``: inputs ``x, u, a_lt, p``; outputs listed in :data:`VEHICLE_OUTPUTS`.
+        ``"vehicle"``: inputs ``x, u, a_lt, friction``; outputs listed in :data:`VEHICLE_OUTPUTS`.
     x_names, u_names : tuple of str
         Names of the states and inputs.
     x_scale, u_scale : numpy.ndarray
