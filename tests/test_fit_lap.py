@@ -161,6 +161,41 @@ def test_verify_reruns_with_the_source_transient_settings(bend, tmp_path, monkey
         assert car == want
         assert track.length == pytest.approx(float(src.groups["lap"]["s"].data[-1]), rel=0.02)
     assert job.verify["passive"] == 7.0
+    # in memory: the re-runs write nothing (no temporary track or differential YAML, no HDF5,
+    # no PNG) in the working directory, the temp dir or beside the source
+    import os
+    import tempfile
+
+    from lsd_ocp.api.fit import fit_passive
+
+    cwd, tmp = tmp_path / "cwd", tmp_path / "tmp"
+    cwd.mkdir()
+    tmp.mkdir()
+    monkeypatch.chdir(cwd)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+
+    def files():
+        return {os.path.join(r, f) for d in (cwd, tmp, bend.dir) for r, _, fs in os.walk(d)
+                for f in fs}
+
+    before = files()
+    assert fit_passive(bend.src, verify=True).verification["runs"].keys() == {
+        "locked", "passive", "open"}
+    assert files() == before
+
+
+def test_a_lap_object_and_its_file_give_the_same_fit(bend):
+    # the study API's Lap (read back by lsd_ocp.load) is fitted as its file is
+    from lsd_ocp.api.fit import fit_passive
+    from lsd_ocp.api.result import load
+
+    lap = load(bend.src)
+    in_memory, from_file = fit_passive(lap), fit_passive(bend.src)
+    assert in_memory.plate == from_file.plate
+    assert in_memory.params == from_file.params
+    for name, var in from_file.arrays().items():
+        assert np.array_equal(np.asarray(in_memory.arrays()[name].data).astype(str),
+                              np.asarray(var.data).astype(str)), name
 
 
 def test_bad_lap_sources_are_input_errors(bend, tmp_path):
