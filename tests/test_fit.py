@@ -277,7 +277,7 @@ def test_censored_residual_smooth_form_tends_to_the_piecewise_one():
     for w in (0.0, 0.03, 1.0):
         exact = censored_residual_exact(d, env, w)
         smooth = np.array([float(censored_residual(a, b, w)) for a, b in zip(d, env, strict=True)])
-        # smooth_min/max over-/under-estimate by at most eps/2 each (lsd_ocp/models/smooth.py)
+        # smooth_min/max over-/under-estimate by at most eps/2 each (lsd_ocp/smooth.py)
         assert np.max(np.abs(smooth - exact)) <= (1.0 + w) * EPS_CENSOR / 2 + 1e-12
     # zero between the need and the envelope, full shortfall below, w * excess above
     assert censored_residual_exact([-10.0, 20.0, 100.0], [-50.0, -20.0, 60.0], 0.1) == \

@@ -1,4 +1,4 @@
-"""The smooth approximations converge to the exact functions and are C2 (models/smooth.py)."""
+"""The smooth approximations converge to the exact functions and are C2 (lsd_ocp/smooth.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lsd_ocp.models import smooth
+from lsd_ocp import smooth
 
 XS = np.linspace(-3.0, 3.0, 61)
 

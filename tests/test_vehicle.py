@@ -355,7 +355,7 @@ def test_plate_bias_slipping_and_sticking(car, tyre):
     axle is below the capacity): the trimmed |dw| shrinks in proportion to eps, and is reported
     as locked (|dw| < 0.1 rad/s, Sec 4.1.7).
     """
-    from lsd_ocp.models.smooth import EPS_DW
+    from lsd_ocp.smooth import EPS_DW
 
     slip_err, stick_dw = [], []
     for eps in (EPS_DW, EPS_DW / 10):

@@ -11,7 +11,7 @@ models put in the NLP (:mod:`lsd_ocp.models.plate`, :mod:`lsd_ocp.models.differe
 Smoothing widths (named, in the units of their argument): :data:`SLIP_SPEED_FLOOR_RPM` [rpm]:
 the friction fit is evaluated at ``sqrt(n**2 + floor**2)`` because its ``n**0.1`` term has an
 infinite slope at ``n = 0``; :data:`EPS_CLAMP_FORCE` [N]: the width of the smooth floor
-:data:`CLAMP_FORCE_FLOOR` on the clamp load of Eq 3.45.
+:data:`CLAMP_FORCE_FLOOR` on the clamp load of Eq 3.45 (:func:`lsd_ocp.smooth.smooth_max`).
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
+
+from lsd_ocp.smooth import smooth_max
 
 __all__ = [
     "CLAMP_FORCE_FLOOR",
@@ -142,11 +144,7 @@ def clutch_friction(slip_speed: Any, clamp_force: Any = None,
     if fr.model == "speed_load":
         if clamp_force is None:
             raise ValueError("friction model 'speed_load' needs the clamp force")
-        # the smooth max of lsd_ocp.models.smooth (width EPS_CLAMP_FORCE), which config, below
-        # the models, cannot import
-        b = fr.clamp_force_floor
-        f = 0.5 * (clamp_force + b + ca.sqrt((clamp_force - b) ** 2
-                                             + EPS_CLAMP_FORCE * EPS_CLAMP_FORCE))
+        f = smooth_max(clamp_force, fr.clamp_force_floor, EPS_CLAMP_FORCE)
         mu = mu * (c5 * f**c6 + c7) / (c5 * fr.clamp_force_ref**c6 + c7)
     return mu
 

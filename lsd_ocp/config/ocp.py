@@ -139,7 +139,7 @@ class TransientSettings(StrictModel):
         0.05,
         description="clutch_law 'tanh', optimal mode: width of the sign law T_bias = -T_mag "
         "tanh(dw / eps_dw) "
-        "[rad/s] (Eq 7.14; as models/smooth.py EPS_DW)",
+        "[rad/s] (Eq 7.14; as lsd_ocp/smooth.py EPS_DW)",
     )
     homotopy_eps_dw: list[Bounded(1e-6, 100.0, "rad/s")] = Field(
         default_factory=list,

@@ -53,7 +53,7 @@ from lsd_ocp.config.plate_params import (
 )
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.models.plate import plate_capacity_function
-from lsd_ocp.models.smooth import smooth_max, smooth_min
+from lsd_ocp.smooth import smooth_max, smooth_min
 
 __all__ = [
     "ALLOWED_FACES",

@@ -23,7 +23,7 @@ Conventions (``docs/conventions.md``, ``docs/differential.md``):
 * ``T_in`` [Nm], the signed input torque: > 0 on drive, < 0 on coast (Sec 3.1, Eq 3.1-3.4).
 
 The clutch law is ``T_bias = -T_cap tanh(dw / eps_dw) - T_vc(dw, theta)`` (Coulomb-style
-regularisation, ``EPS_DW`` of :mod:`lsd_ocp.models.smooth`); "locked" shows up as
+regularisation, ``EPS_DW`` of :mod:`lsd_ocp.smooth`); "locked" shows up as
 ``|dw| << LOCK_THRESHOLD`` with ``|T_bias| < T_cap``.  :func:`coulomb_bias_exact` keeps the
 set-valued law beside it.
 """
@@ -69,7 +69,6 @@ from lsd_ocp.models.plate import (
     plate_locking_curve,
     plate_locking_curve_exact,
 )
-from lsd_ocp.models.smooth import EPS_DW
 from lsd_ocp.models.viscous import (
     vc_critical_shear_rate,
     vc_effective_radius,
@@ -80,6 +79,7 @@ from lsd_ocp.models.viscous import (
     vc_viscosity,
     vc_viscosity_temperature,
 )
+from lsd_ocp.smooth import EPS_DW
 
 __all__ = [
     "CLAMP_FORCE_FLOOR",

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from lsd_ocp.models.smooth import EPS_FZ, smooth_max
+from lsd_ocp.smooth import EPS_FZ, smooth_max
 
 #: Standard gravity [m/s^2].
 G = 9.80665

@@ -32,7 +32,7 @@ import numpy as np
 
 from lsd_ocp.config.clutch import clutch_friction, clutch_friction_exact, clutch_radius_factor
 from lsd_ocp.config.plate_params import PLATE_PARAM_NAMES, PlateParams, transition_geometry
-from lsd_ocp.models.smooth import atan_step, smooth_max, smooth_min, smooth_step
+from lsd_ocp.smooth import atan_step, smooth_max, smooth_min, smooth_step
 
 __all__ = [
     "EPS_PLATE",

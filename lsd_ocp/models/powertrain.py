@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from lsd_ocp.models.smooth import atan_step, smooth_max, smooth_min, smooth_sign
+from lsd_ocp.smooth import atan_step, smooth_max, smooth_min, smooth_sign
 
 #: Width of the smooth clamp of the engine speed into the torque table's range, rad/s
 #: (10 rad/s is about 95 rpm, small against the 1000-7500 rpm table).

@@ -28,7 +28,6 @@ import casadi as ca
 import numpy as np
 
 from lsd_ocp.models.loads import LoadParams, load_params, normal_loads
-from lsd_ocp.models.smooth import smooth_step
 from lsd_ocp.models.vehicle import (
     ChassisParams,
     chassis_forces,
@@ -37,6 +36,7 @@ from lsd_ocp.models.vehicle import (
     drag_force,
     slips,
 )
+from lsd_ocp.smooth import smooth_step
 
 #: Torque width of the smooth switch of the front/rear split k_p between braking and driving,
 #: Nm.  The per-axle torques k_p gamma_t are continuous but have a kink at gamma_t = 0; a

@@ -49,9 +49,9 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from lsd_ocp import smooth as sm
 from lsd_ocp.config.tir import TirData
 from lsd_ocp.config.tyre import MFTyreConfig, SimplifiedTyreConfig
-from lsd_ocp.models import smooth as sm
 
 __all__ = [
     "A_MU",
@@ -82,7 +82,7 @@ EPS_SLIP = 1e-4
 #: wheel (kappa = -1); changes 1 + kappa by < EPS_LOCK^2 / (4 (1 + kappa)), 5e-7 at kappa = -0.5.
 EPS_LOCK = 1e-3
 #: Width of the smooth wheel-lift floor max(Fz, 0) on the normal load, N (shared constant
-#: :data:`lsd_ocp.models.smooth.EPS_FZ`); adds 0.008 N at 3 kN.
+#: :data:`lsd_ocp.smooth.EPS_FZ`); adds 0.008 N at 3 kN.
 EPS_FZ = sm.EPS_FZ
 #: Width of the smooth sgn() in the MF curvature factors (PEX4, PEY3 terms), slip units.
 #: sgn multiplies a term of order (B x)^3, so the force changes by < 1e-9 relative.

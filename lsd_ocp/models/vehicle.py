@@ -30,7 +30,7 @@ from lsd_ocp.models.powertrain import (
     gear_ratio,
     powertrain_params,
 )
-from lsd_ocp.models.smooth import EPS_SPEED, smooth_max
+from lsd_ocp.smooth import EPS_SPEED, smooth_max
 
 #: Floor on the wheel-centre forward speed in the slip definitions, m/s (smoothed with
 #: ``EPS_SPEED``).  The models are for forward driving; the floor only keeps iterates finite.

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from lsd_ocp.config.viscous_params import ViscousParams
-from lsd_ocp.models.smooth import smooth_max, smooth_min
+from lsd_ocp.smooth import smooth_max, smooth_min
 
 __all__ = [
     "EPS_VC_TEMPERATURE",

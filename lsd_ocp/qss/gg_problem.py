@@ -28,8 +28,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from lsd_ocp.models.smooth import EPS_UNIT, smooth_relu
 from lsd_ocp.qss.nlp import Problem
+from lsd_ocp.smooth import EPS_UNIT, smooth_relu
 
 #: Names of the per-point outputs of ``Problem.unpack`` (see :func:`build_gg_problem`).
 POINT_OUTPUTS = (

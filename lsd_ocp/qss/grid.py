@@ -23,10 +23,10 @@ import casadi as ca
 import numpy as np
 
 from lsd_ocp import interrupt
-from lsd_ocp.models.smooth import EPS_UNIT, smooth_relu
 from lsd_ocp.qss.envelope import GGVMap
 from lsd_ocp.qss.gg_problem import POINT_OUTPUTS, build_gg_problem, initial_guess
 from lsd_ocp.qss.nlp import Problem, Solution, Solver
+from lsd_ocp.smooth import EPS_UNIT, smooth_relu
 
 #: Parameters of the feasibility NLP.
 FEAS_P_NAMES = ("U", "ax", "ay", "friction")
