@@ -36,6 +36,7 @@ from lsd_ocp import results
 from lsd_ocp.api.car import Car
 from lsd_ocp.api.result import Result, register
 from lsd_ocp.api.track import Track
+from lsd_ocp.plots import SAVEFIG
 from lsd_ocp.sweep.run import NotConverged, execute
 from lsd_ocp.sweep.spec import Sweep, load_sweep
 from lsd_ocp.sweep.store import (
@@ -238,6 +239,8 @@ class SweepResult(Result):
     """
 
     kind: ClassVar[str] = "sweep"
+    #: The CLI's PNGs: 120 dpi, tight bounding box (:data:`lsd_ocp.plots.SAVEFIG`).
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG
 
     grid: SweepGrid
     point_records: list[PointRecord]
@@ -355,15 +358,6 @@ class SweepResult(Result):
         from lsd_ocp.sweep.plots import make_sweep_figures
 
         return make_sweep_figures(self.grid, self.records)
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figures as ``<stem>_<name>.png`` (120 dpi, tight bounding box,
-        as the CLI writes them) and close them; returns the paths."""
-        out = []
-        for name, fig in self.plot(**options).items():
-            out.append(results.save_figure(fig, Path(f"{stem}_{name}.png"), dpi=120,
-                                           bbox_inches="tight"))
-        return out
 
     def __repr__(self) -> str:
         s = self.stats
