@@ -40,9 +40,9 @@ def main() -> None:
         print(f"fit ({model} friction, {T.size} points, {fit.n_locked} locked, 7 face counts): "
               f"{wall:.2f} s (target <= 2 s); RMSE {fit.rmse:.1f} Nm, z_f {fit.friction_faces}")
     if len(sys.argv) > 1:
+        from lsd_ocp.api.fit import _base_config
         from lsd_ocp.config.differential import PlateConfig
         from lsd_ocp.fit.extract import extract_cloud
-        from lsd_ocp.api.fit import _base_config
 
         cloud = extract_cloud(sys.argv[1])
         base = PlateConfig.model_validate(_base_config(cloud)).params()
