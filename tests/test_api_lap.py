@@ -214,7 +214,7 @@ def test_a_too_coarse_mesh_step_is_the_cli_line(tmp_path):
 
 
 def test_bad_api_arguments_are_one_line(tmp_path):
-    with pytest.raises(InputError, match="^diff: expected car, open"):
+    with pytest.raises(InputError, match=r"^diff: expected car, open"):
         min_time_lap(BEND, diff=3)
     with pytest.raises(InputError, match="transient: expected TransientSettings"):
         min_time_lap(BEND, settings=[1])

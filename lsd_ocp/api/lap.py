@@ -98,9 +98,11 @@ def _configure(track: Track, *, car: Car | None = None, diff_file: str | Path | 
 
     data = _tree(track.yaml_text)
     changed = False
-    if car is not None:
+    if car is not None and data.get("vehicle") != car.data:
         data["vehicle"] = copy.deepcopy(car.data)
         changed = True
+    else:
+        car = None  # the track's own car: nothing to replace
     if diff_file is not None:
         ddata = load_data(diff_file)[0]
         expect_kind(ddata, diff_file, "differential", "--diff")
