@@ -36,6 +36,7 @@ from lsd_ocp.config._base import StrictModel
 from lsd_ocp.config.lap import LapConfig
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.errors import InputError, LsdOcpError, SolverError
+from lsd_ocp.plots import SAVEFIG
 from lsd_ocp.qss import gg as qgg
 from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
@@ -211,14 +212,6 @@ def check_mesh_step(path: str | Path, track: Any, st: TransientSettings,
     raise InputError(f"{path}: transient.step: {msg}")
 
 
-def _save(figures: dict[str, Any], stem: str | Path) -> list[Path]:
-    """Write ``figures`` as ``<stem>_<name>.png`` the way the CLI writes them (and close)."""
-    from lsd_ocp.plots import SAVEFIG
-
-    return [results.save_figure(fig, Path(f"{stem}_{n}.png" if n else f"{stem}.png"),
-                                **SAVEFIG) for n, fig in figures.items()]
-
-
 # --------------------------------------------------------------------------------------------
 # The QSS lap
 # --------------------------------------------------------------------------------------------
@@ -328,6 +321,7 @@ class QSSLap(Result):
     """
 
     kind: ClassVar[str] = "lap"
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG  # the CLI's PNGs
 
     name: str
     s: np.ndarray
@@ -458,11 +452,6 @@ class QSSLap(Result):
         geometry = self.track.geometry
         return {"speed": make_qss_speed_figure(self, title=title),
                 "map": make_qss_map_figure(self, geometry, title=title)}
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figures as ``<stem>_speed.png`` and ``<stem>_map.png`` (at the
-        CLI's resolution)."""
-        return _save(self.plot(**options), stem)
 
 
 def _track_of_text(text: str, config_file: str) -> Track:
@@ -602,6 +591,7 @@ class Lap(Result):
     """
 
     kind: ClassVar[str] = "lap"
+    savefig: ClassVar[dict[str, Any]] = SAVEFIG  # the CLI's PNGs
 
     name: str
     result: TransientResult
@@ -747,11 +737,6 @@ class Lap(Result):
         traces (Figs 7.4-7.5) and the driven-wheel wear energy (Fig 7.3); the CLI's
         ``<stem>_map.png``, ``_traces.png``, ``_wear.png``.  ``title`` replaces the title."""
         return plot_laps([self], title=options.get("title", self.title))
-
-    def save_plots(self, stem: str | Path, **options: Any) -> list[Path]:
-        """Write :meth:`plot`'s figures as ``<stem>_map.png``, ``<stem>_traces.png`` and
-        ``<stem>_wear.png`` (at the CLI's resolution)."""
-        return _save(self.plot(**options), stem)
 
 
 def plot_laps(laps: list[Lap], *, title: str | None = None) -> dict[str, Any]:
