@@ -30,10 +30,10 @@ if hasattr(_ca.GlobalOptions, "setNumpyMode"):
     _ca.GlobalOptions.setNumpyMode(-1)
 
 #: The names of :mod:`lsd_ocp.api` re-exported here (imported on first use).
-_API = ("Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "InputError", "Lap",
-        "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation", "SolverError", "SweepResult",
-        "Track", "diff_map", "fit_passive", "ggv", "load", "min_time_lap", "phases", "qss_lap",
-        "simulate", "sweep")
+_API = ("Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "HandlingGrid", "InputError",
+        "Lap", "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation", "SolverError",
+        "SweepResult", "Track", "diff_map", "fit_passive", "ggv", "load", "min_time_lap",
+        "phases", "plot_envelopes", "plot_laps", "qss_lap", "simulate", "sweep")
 
 __all__ = ["__version__", "clear_cache", *_API]
 

@@ -111,7 +111,7 @@ class SchedulerAddress(click.ParamType):
     name = "address"
 
     def convert(self, value: Any, param: Any, ctx: Any) -> str:
-        from lsd_ocp.sweep.run import check_scheduler_address
+        from lsd_ocp.sweeps.run import check_scheduler_address
 
         try:
             return check_scheduler_address(value, what=_opt(param))
@@ -501,7 +501,7 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
     "--friction",
     type=FiniteFloat(*FRICTION_RANGE, ""),
     default=None,
-    help="Road friction scale lambda_mu (Sec 7.3.1), e.g. 0.85.",
+    help="Road friction scale (λμ, Sec 7.3.1), e.g. 0.85.",
 )
 @click.option(
     "-o",

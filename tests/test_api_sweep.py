@@ -23,8 +23,8 @@ from lsd_ocp.api.result import load
 from lsd_ocp.api.sweep import SweepResult, sweep
 from lsd_ocp.cache import CACHE
 from lsd_ocp.cli import main
-from lsd_ocp.sweep.spec import load_sweep
-from lsd_ocp.sweep.store import SweepStore
+from lsd_ocp.sweeps.spec import load_sweep
+from lsd_ocp.sweeps.store import SweepStore
 
 CAR = CONFIGS / "rwd_touring_car.yaml"
 BEND = ROOT / "tracks" / "bend_90.yaml"

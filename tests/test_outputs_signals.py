@@ -378,7 +378,7 @@ def _closed_port() -> int:
 
 def test_unreachable_scheduler_writes_no_file(tmp_path, monkeypatch):
     pytest.importorskip("distributed")
-    import lsd_ocp.sweep.run as sweep_run
+    import lsd_ocp.sweeps.run as sweep_run
 
     monkeypatch.setattr(sweep_run, "SCHEDULER_TIMEOUT", "1s")
     address = f"tcp://127.0.0.1:{_closed_port()}"

@@ -418,7 +418,7 @@ def check_file(path: Path) -> Any:
     data, src = load_data(path)
     kind = detect_kind(data)
     if kind == "sweep":
-        from lsd_ocp.sweep.spec import load_sweep
+        from lsd_ocp.sweeps.spec import load_sweep
 
         return load_sweep(path)
     return validate(data, _kind_schemas()[kind], src)
@@ -581,7 +581,7 @@ def test_shipped_configs_round_trip_unchanged(tmp, path):
 
 
 def test_sweep_files_still_load():
-    from lsd_ocp.sweep.spec import load_sweep
+    from lsd_ocp.sweeps.spec import load_sweep
 
     for path in sorted(CONFIGS.glob("sweeps/*.yaml")):
         sweep = load_sweep(path)
@@ -609,7 +609,7 @@ def test_docs_table_agrees_with_the_schema():
 @pytest.mark.parametrize("slot", ["start", "stop", "step"])
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, 1e30])
 def test_sweep_grid_numbers(tmp, slot, value):
-    from lsd_ocp.sweep.spec import load_sweep
+    from lsd_ocp.sweeps.spec import load_sweep
 
     data = dict(roots(tmp)["sweep.gg_area"])
     grid = {"start": 1100.0, "stop": 1300.0, "step": 100.0, slot: value}
@@ -623,7 +623,7 @@ def test_sweep_grid_numbers(tmp, slot, value):
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, 1e30])
 def test_sweep_value_lists(tmp, value):
-    from lsd_ocp.sweep.spec import load_sweep
+    from lsd_ocp.sweeps.spec import load_sweep
 
     data = dict(roots(tmp)["sweep.gg_area"], parameters={"vehicle.mass": [1200.0, value]})
     file = _write(tmp, "sweep", data)

@@ -18,9 +18,9 @@ from lsd_ocp.api.sweep import evaluate_point
 from lsd_ocp.config.sweep import grid_values
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError
 from lsd_ocp.jobs.sweep import run_sweep
-from lsd_ocp.sweep.run import run_batch
-from lsd_ocp.sweep.spec import load_sweep
-from lsd_ocp.sweep.store import FAILED, PointRecord, SweepStore
+from lsd_ocp.sweeps.run import run_batch
+from lsd_ocp.sweeps.spec import load_sweep
+from lsd_ocp.sweeps.store import FAILED, PointRecord, SweepStore
 
 ROOT = Path(__file__).resolve().parents[1]
 CAR = ROOT / "configs" / "rwd_touring_car.yaml"

@@ -1,5 +1,5 @@
 """Sweeps with the transient metric (issue 7): minimum time through the 90-degree bend
-(Sec 7.2.1) against the road friction lambda_mu (Sec 7.3.1), each recorded time against a
+(Sec 7.2.1) against the road friction (λμ, Sec 7.3.1), each recorded time against a
 direct solve of the same point, an unconverged IPOPT point recorded as failed, bad files.
 
 Cost: a 2-point sweep on a coarse 4 m mesh with the locked axle (one solver build, reused by
@@ -22,8 +22,8 @@ from lsd_ocp.cli import main
 from lsd_ocp.config.track_file import load_lap_config
 from lsd_ocp.jobs.sweep import run_sweep
 from lsd_ocp.ocp.strategy import solve_lap as solve_transient
-from lsd_ocp.sweep.spec import load_sweep
-from lsd_ocp.sweep.store import FAILED, SweepStore
+from lsd_ocp.sweeps.spec import load_sweep
+from lsd_ocp.sweeps.store import FAILED, SweepStore
 
 BEND = ROOT / "tracks" / "bend_90.yaml"
 FRICTIONS = (1.0, 0.85)  # 100 % and 85 % grip, two of the three levels of Sec 7.3.1
@@ -62,8 +62,8 @@ def test_time_rises_as_friction_falls(swept):
         assert r.info["ipopt_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
         assert r.info["mode"] == "locked" and r.outputs["iterations"] >= 1
         assert r.outputs["mesh_step"] == pytest.approx(STEP, rel=0.05)
-    lam = FRICTIONS[1]
-    t_hi, t_lo = rec[FRICTIONS[0]].objective, rec[lam].objective
+    friction = FRICTIONS[1]
+    t_hi, t_lo = rec[FRICTIONS[0]].objective, rec[friction].objective
     # Sec 7.3.1: less grip, earlier braking and a lower apex speed -> a slower manoeuvre
     assert t_lo > t_hi
     # Upper bound: the lambda = 1 trajectory with every speed scaled by sqrt(lambda) needs
@@ -71,11 +71,11 @@ def test_time_rises_as_friction_falls(swept):
     # it is feasible at lambda and takes T(1) / sqrt(lambda); the optimum can only be faster.
     # (Equality would mean a purely friction-limited manoeuvre; the straights are power-
     # limited, so the time rises by less.)
-    assert t_lo < t_hi / math.sqrt(lam)
+    assert t_lo < t_hi / math.sqrt(friction)
     # the apex is friction-limited: v_apex = sqrt(lambda mu g R) on the same line.  The thesis
     # reports 29 -> 25 m/s from 100 % to 70 % grip (ratio 0.86 against sqrt(0.7) = 0.84).
-    ratio = rec[lam].outputs["min_speed"] / rec[FRICTIONS[0]].outputs["min_speed"]
-    assert ratio == pytest.approx(math.sqrt(lam), rel=0.02)
+    ratio = rec[friction].outputs["min_speed"] / rec[FRICTIONS[0]].outputs["min_speed"]
+    assert ratio == pytest.approx(math.sqrt(friction), rel=0.02)
     assert job.best["values"] == {"track.friction": FRICTIONS[0]}
     # the friction is an NLP parameter: the second point reused the first point's solver
     assert job.records[1].outputs["solver_build_time"] == 0.0
@@ -96,15 +96,15 @@ def test_recorded_times_equal_direct_solves(swept):
     # the sweep's path (key path -> point data -> worker) against loading the track file with
     # the friction option and calling solve_transient directly
     _, _, rec = swept
-    for lam in FRICTIONS:
-        cfg, _ = load_lap_config(BEND, friction=lam)
+    for friction in FRICTIONS:
+        cfg, _ = load_lap_config(BEND, friction=friction)
         st = cfg.transient.model_copy(update={"step": STEP, "diff": "locked"})
         res, _, _ = solve_transient(cfg.vehicle, cfg.source.build(cfg.name), st,
                                     mode="locked", friction=cfg.friction)
         assert res.converged, res.ipopt_status
-        assert rec[lam].objective == pytest.approx(res.lap_time, rel=1e-6)
-        assert rec[lam].outputs["iterations"] == res.iterations
-        assert rec[lam].outputs["min_speed"] == pytest.approx(res["speed"].min(), rel=1e-6)
+        assert rec[friction].objective == pytest.approx(res.lap_time, rel=1e-6)
+        assert rec[friction].outputs["iterations"] == res.iterations
+        assert rec[friction].outputs["min_speed"] == pytest.approx(res["speed"].min(), rel=1e-6)
 
 
 def test_unconverged_point_is_recorded_failed_with_its_status(tmp_path):

@@ -1,8 +1,8 @@
 """Parameter sweeps of the study API (thesis Sec 5.4-5.6): :func:`sweep` and
 :class:`SweepResult`, and the evaluation of one sweep point (:func:`evaluate_point`).
 
-A sweep file (:mod:`lsd_ocp.sweep.spec`) names a base car, the parameters to vary and a
-metric; :func:`sweep` runs its points on the sweep engine (:mod:`lsd_ocp.sweep.run`: in
+A sweep file (:mod:`lsd_ocp.sweeps.spec`) names a base car, the parameters to vary and a
+metric; :func:`sweep` runs its points on the sweep engine (:mod:`lsd_ocp.sweeps.run`: in
 process, on local processes or on a Dask cluster), which calls :func:`evaluate_point` on each
 point in a worker.  The evaluation builds the point's :class:`~lsd_ocp.api.car.Car` (and
 :class:`~lsd_ocp.api.track.Track`) in memory and calls the API:
@@ -37,9 +37,9 @@ from lsd_ocp.api.car import Car
 from lsd_ocp.api.result import Result, register
 from lsd_ocp.api.track import Track
 from lsd_ocp.plots import SAVEFIG
-from lsd_ocp.sweep.run import NotConverged, execute
-from lsd_ocp.sweep.spec import Sweep, load_sweep
-from lsd_ocp.sweep.store import (
+from lsd_ocp.sweeps.run import NotConverged, execute
+from lsd_ocp.sweeps.spec import Sweep, load_sweep
+from lsd_ocp.sweeps.store import (
     PointRecord,
     SweepGrid,
     SweepStore,
@@ -106,13 +106,13 @@ def _track(track_data: dict[str, Any], **overrides: Any) -> tuple[Track, Car]:
 def _transient(track: Track, car: Car) -> dict[str, Any]:
     """The transient metric: :func:`lsd_ocp.api.lap.min_time_lap` of the Ch. 7 OCP on the
     point's ``track`` with its ``car`` and the settings of its ``transient:`` section (the sweep's
-    ``metric.settings`` folded in, see :func:`lsd_ocp.sweep.spec.load_sweep`), the mode
+    ``metric.settings`` folded in, see :func:`lsd_ocp.sweeps.spec.load_sweep`), the mode
     from its ``diff`` setting.
 
     The OCP model, the built IPOPT solver (one structure at a time) and the guess's GG-V map
     stay in the worker (:data:`lsd_ocp.cache.CACHE`), so the points that differ only in NLP
     parameters (the road ``friction``) or in the track's curvature reuse one solver.  Raises
-    :class:`~lsd_ocp.sweep.run.NotConverged` when IPOPT stops without converging.
+    :class:`~lsd_ocp.sweeps.run.NotConverged` when IPOPT stops without converging.
     """
     from lsd_ocp.api.lap import min_time_lap
 
@@ -160,7 +160,7 @@ def evaluate_point(metric: dict[str, Any], car_data: dict[str, Any],
     -------
     dict
         ``{"objective", "outputs", "speeds", "gg_area"}`` (and ``"info"``, text outputs, for
-        the transient metric): the fields of a :class:`~lsd_ocp.sweep.store.PointRecord`.
+        the transient metric): the fields of a :class:`~lsd_ocp.sweeps.store.PointRecord`.
 
     Raises
     ------
@@ -225,7 +225,7 @@ class SweepResult(Result):
         Every recorded point, in the order they finished (the order of the result file; a
         resumed file may also hold points of an earlier grid).
     base_hash : str
-        The hash of the base config (:meth:`lsd_ocp.sweep.spec.Sweep.base_hash`).
+        The hash of the base config (:meth:`lsd_ocp.sweeps.spec.Sweep.base_hash`).
     attrs : dict
         The result file's root attributes (``config_yaml``: the resolved sweep,
         ``config_file``, ``name``, ``metric``, ``objective``, ... ``shape``).
@@ -339,7 +339,7 @@ class SweepResult(Result):
 
     # ------------------------------------------------------------------ files
     def to_result_file(self) -> results.ResultFile:
-        """The sweep's result file: the layout of :mod:`lsd_ocp.sweep.store` (what the sweep
+        """The sweep's result file: the layout of :mod:`lsd_ocp.sweeps.store` (what the sweep
         writes as it runs)."""
         return records_file(self.point_records, parameters=self.grid.parameters,
                             base_hash=self.base_hash, attrs=self.attrs)
@@ -353,9 +353,9 @@ class SweepResult(Result):
                    base_hash=str(rf.attrs.get("base_hash", "")), attrs=attrs, path=Path(path))
 
     def plot(self, **options: Any) -> dict[str, Any]:
-        """The sweep's figures by PNG suffix (:func:`lsd_ocp.sweep.plots.make_sweep_figures`:
+        """The sweep's figures by PNG suffix (:func:`lsd_ocp.sweeps.plots.make_sweep_figures`:
         ``vs_<parameter>``, ``heatmap``, ``gg_area``); none when no point finished."""
-        from lsd_ocp.sweep.plots import make_sweep_figures
+        from lsd_ocp.sweeps.plots import make_sweep_figures
 
         return make_sweep_figures(self.grid, self.records)
 
@@ -389,7 +389,7 @@ def sweep(
     Parameters
     ----------
     spec : str, Path or Sweep
-        The sweep file, or one loaded with :func:`lsd_ocp.sweep.spec.load_sweep`.
+        The sweep file, or one loaded with :func:`lsd_ocp.sweeps.spec.load_sweep`.
     workers : int or None
         Local processes (1: in this process; None: all cores).  The sweep file's
         ``workers``, ``scheduler`` and ``output`` are the CLI's defaults, not this
@@ -397,7 +397,7 @@ def sweep(
     scheduler : str, optional
         A Dask scheduler address (``tcp://HOST:PORT``); takes precedence over ``workers``.
     output : str or Path, optional
-        The resumable HDF5 result file (layout: :mod:`lsd_ocp.sweep.store`).
+        The resumable HDF5 result file (layout: :mod:`lsd_ocp.sweeps.store`).
     retry_failed : bool
         Run again the points the file records as failed.
     progress : callable, optional

@@ -4,7 +4,7 @@ A sweep file names a base car (``base:``), fixed overrides (``set:``), the param
 (``parameters:``, config key path -> a grid ``{start, stop, step}`` or a list of values), the
 metric (``metric:``, one of ``gg_area``, ``qss_lap``, ``transient``) and how to run it
 (``workers``, ``scheduler``, ``batch_size``, ``output``).  This module is what such a file may
-hold; :mod:`lsd_ocp.sweep.spec` reads one (:func:`~lsd_ocp.sweep.spec.load_sweep`), expands it
+hold; :mod:`lsd_ocp.sweeps.spec` reads one (:func:`~lsd_ocp.sweeps.spec.load_sweep`), expands it
 into points and validates each point against the car and track schemas.
 """
 

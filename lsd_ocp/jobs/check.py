@@ -118,7 +118,7 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
             "track source file"
         )
     if kind == "sweep":
-        from lsd_ocp.sweep.spec import load_sweep
+        from lsd_ocp.sweeps.spec import load_sweep
 
         return kind, describe_model(load_sweep(path).spec)
     cfg = validate(data, _kind_schemas()[kind], src)

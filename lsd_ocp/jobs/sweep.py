@@ -1,7 +1,7 @@
 """``lsd-ocp sweep``: a resumable parameter sweep (thesis Sec 5.4-5.6) on local processes or a
 Dask cluster.
 
-Steps: load and validate the sweep file (:func:`lsd_ocp.sweep.spec.load_sweep`), choose the
+Steps: load and validate the sweep file (:func:`lsd_ocp.sweeps.spec.load_sweep`), choose the
 output (``-o``, else the file's ``output``, else ``results/<name>_sweep.h5``) and the workers
 or scheduler (the flags, else the file's), run it with :func:`lsd_ocp.api.sweep.sweep` (which
 skips the points already in the file, failed ones too unless ``retry_failed``, and appends
@@ -21,9 +21,9 @@ from lsd_ocp.api.sweep import sweep as run_api_sweep
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import check_outputs, default_output
 from lsd_ocp.results import WriteError
-from lsd_ocp.sweep.run import check_scheduler_address
-from lsd_ocp.sweep.spec import Sweep, load_sweep
-from lsd_ocp.sweep.store import PointRecord
+from lsd_ocp.sweeps.run import check_scheduler_address
+from lsd_ocp.sweeps.spec import Sweep, load_sweep
+from lsd_ocp.sweeps.store import PointRecord
 
 __all__ = ["SweepJob", "run_sweep"]
 

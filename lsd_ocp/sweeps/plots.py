@@ -9,7 +9,7 @@
 Non-numeric values (for example differential files) are placed at equal spacing, labelled.
 
 Each ``make_*_figure`` returns a matplotlib figure and writes nothing; they take the sweep's
-grid (:class:`lsd_ocp.sweep.store.SweepGrid`) and its records in grid order (None where a
+grid (:class:`lsd_ocp.sweeps.store.SweepGrid`) and its records in grid order (None where a
 point has not run).  :func:`make_sweep_figures` gives all of them by the suffix of their PNG
 (``vs_<parameter>``, ``heatmap``, ``gg_area``), which the API's ``SweepResult.plot`` returns.
 """
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from lsd_ocp.plots import plt
-from lsd_ocp.sweep.store import SweepGrid, best_point
+from lsd_ocp.sweeps.store import SweepGrid, best_point
 
 __all__ = ["make_curves_figure", "make_gg_area_figure", "make_heatmap_figure",
            "make_sweep_figures"]

@@ -8,7 +8,7 @@ milliseconds for thousands of points, far below the cost of one point.
 Layout (``kind = "sweep"``):
 
 * root attributes: ``config_yaml`` (the resolved sweep), ``config_file``, ``name``,
-  ``base_hash`` (see :meth:`lsd_ocp.sweep.spec.Sweep.base_hash`), ``parameters`` (the key
+  ``base_hash`` (see :meth:`lsd_ocp.sweeps.spec.Sweep.base_hash`), ``parameters`` (the key
   paths, as JSON), ``metric``, ``objective``, ``objective_units``, ``objective_sense``;
 * group ``points``, one row per recorded point (dimension ``point``, in the order they
   finished): ``key`` (canonical JSON of the point's values), ``values_json``, one numeric
@@ -25,7 +25,7 @@ results of different base configs are never mixed.
 Besides the store, this module holds what reads a sweep's records on its grid
 (:class:`SweepGrid`, made from a loaded sweep or from a result file's ``config_yaml``):
 :func:`best_point` (the optimum) and :func:`format_table` (the table ``lsd-ocp sweep``
-prints), used by the plots (:mod:`lsd_ocp.sweep.plots`) and the API's ``SweepResult``.
+prints), used by the plots (:mod:`lsd_ocp.sweeps.plots`) and the API's ``SweepResult``.
 """
 
 from __future__ import annotations
@@ -266,7 +266,7 @@ class SweepGrid:
 
     @classmethod
     def of(cls, sweep: Any) -> SweepGrid:
-        """The grid of a :class:`lsd_ocp.sweep.spec.Sweep`."""
+        """The grid of a :class:`lsd_ocp.sweeps.spec.Sweep`."""
         spec = sweep.spec
         return cls(name=spec.name, values={k: list(v) for k, v in spec.parameters.items()},
                    labels={k: list(v) for k, v in sweep.labels.items()},
@@ -280,7 +280,7 @@ class SweepGrid:
         ``path`` when the attributes hold no sweep."""
         import yaml
 
-        from lsd_ocp.sweep.spec import _label
+        from lsd_ocp.sweeps.spec import _label
 
         try:
             data = yaml.safe_load(str(attrs["config_yaml"]))
@@ -310,8 +310,8 @@ class SweepGrid:
 
     @functools.cached_property
     def points(self) -> list[Any]:
-        """The points in grid order (:class:`lsd_ocp.sweep.spec.Point`)."""
-        from lsd_ocp.sweep.spec import Point, point_key
+        """The points in grid order (:class:`lsd_ocp.sweeps.spec.Point`)."""
+        from lsd_ocp.sweeps.spec import Point, point_key
 
         names = self.parameters
         out = []

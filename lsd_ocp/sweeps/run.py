@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from lsd_ocp.errors import InputError, SolverError
-from lsd_ocp.sweep.store import DONE, FAILED, PointRecord
+from lsd_ocp.sweeps.store import DONE, FAILED, PointRecord
 
 __all__ = [
     "Evaluate",
