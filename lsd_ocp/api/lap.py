@@ -779,7 +779,7 @@ def min_time_lap(
     track: Track | str | Path,
     *,
     car: Car | str | Path | None = None,
-    diff: Any = "car",
+    diff: Any = None,
     settings: TransientSettings | Mapping[str, Any] | None = None,
     friction: float | None = None,
     progress: Callable[[str], None] | None = None,
@@ -797,13 +797,14 @@ def min_time_lap(
     car : Car, str or Path, optional
         Replaces the track file's car (``vehicle:``).
     diff : str, Path, DiffConfig or None
-        ``"car"`` (default): the car's differential (open -> exact open, locked -> exact
+        None (default): the settings' ``diff`` (``"car"`` unless the track file's
+        ``transient.diff`` says otherwise; what ``lsd-ocp lap`` does without ``--diff``).
+        ``"car"``: the car's differential (open -> exact open, locked -> exact
         locked axle, any other -> its passive model); ``"open"``, ``"locked"``: the exact
         forms; ``"optimal"``: the bias a control (Eq 7.13-7.14); ``"passive"``: the car's
         differential model; a differential YAML file or a
         :class:`~lsd_ocp.config.differential.DiffConfig` (or a mapping of its keys): that
-        differential in the car, then as ``"car"``.  None: the settings' ``diff`` (what
-        ``lsd-ocp lap`` does without ``--diff``).
+        differential in the car, then as ``"car"``.
     settings : TransientSettings or mapping, optional
         The transient settings, or a mapping of their keys (validated: a bad key raises
         ``<track file>: transient.<key>: ...``); default: the track file's ``transient:``.

@@ -116,7 +116,7 @@ def _transient(track: Track, car: Car) -> dict[str, Any]:
     """
     from lsd_ocp.api.lap import min_time_lap
 
-    lap = min_time_lap(track, car=car, diff=None, check=False)
+    lap = min_time_lap(track, car=car, check=False)
     result = lap.result
     attrs = getattr(result, "attrs", {}) or {}
     speed = np.asarray(result["speed"], dtype=float)
