@@ -55,10 +55,11 @@ import numpy as np
 
 from lsd_ocp.cache import CACHE
 from lsd_ocp.models.loads import load_params, normal_loads
+from lsd_ocp.models.parameters import ParameterLayout
 from lsd_ocp.models.transient import TransientModel, driven_axle_torque
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
 from lsd_ocp.ocp.collocation import Collocation, collocation
-from lsd_ocp.ocp.parameters import MODEL_PARAMETERS, ParameterLayout
+from lsd_ocp.ocp.parameters import MODEL_PARAMETERS
 from lsd_ocp.smooth import smooth_max, smooth_min
 
 __all__ = [

@@ -129,7 +129,8 @@ class GGSolver:
 
     # -- one point -------------------------------------------------------------------------
     def _p(self, U: float, theta: float, ax_c: float, friction: float) -> np.ndarray:
-        return np.array([U, theta, ax_c, friction])
+        """The NLP's parameter vector, packed by name (:data:`.gg_problem.GG_PARAMETERS`)."""
+        return self.problem.meta["parameters"].pack(U=U, theta=theta, ax_c=ax_c, friction=friction)
 
     def _guess(self, U: float, theta: float, ax_c: float, rho: float) -> np.ndarray:
         ax, ay = ax_c + rho * np.cos(theta), rho * np.sin(theta)

@@ -10,10 +10,11 @@ Decision vector (each entry scaled to order one):
   or, for a locked axle, the internal bias torque that keeps both wheels at one speed;
 * ``rho`` the envelope radius.
 
-Parameters ``p = [U, theta, ax_c, friction]``: speed, the direction in the (ax, ay) plane and
-the centre of the polar sweep (``ax = ax_c + rho cos theta``, ``ay = rho sin theta``); with
-``form="slice"`` the thesis' fixed-ax form is used instead (``ax = ax_c``, ``ay = rho``, Eq
-5.7-5.8).  Points A and B (Eq 5.4-5.6) are the polar directions theta = 0 and pi about 0.
+Parameters :data:`GG_PARAMETERS` (``U``, ``theta``, ``ax_c``, ``friction``, read and packed by
+name): speed, the direction in the (ax, ay) plane and the centre of the polar sweep
+(``ax = ax_c + rho cos theta``, ``ay = rho sin theta``); with ``form="slice"`` the thesis'
+fixed-ax form is used instead (``ax = ax_c``, ``ay = rho``, Eq 5.7-5.8).  Points A and B
+(Eq 5.4-5.6) are the polar directions theta = 0 and pi about 0.
 
 Equalities (Eq 5.9): a_x and a_y equal their targets (V-dot = 0, U r = ay), r-dot = 0, and each
 wheel's slip ratio is steady (Eq 5.12, written as R w-dot - (1 + kappa) U-dot = 0 in m/s^2).
@@ -28,6 +29,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from lsd_ocp.models.parameters import ParameterLayout
 from lsd_ocp.qss.nlp import Problem
 from lsd_ocp.smooth import EPS_UNIT, smooth_relu
 
@@ -83,7 +85,10 @@ POINT_UNITS = {
     "diff_u": "Pa",
 }
 
-P_NAMES = ("U", "theta", "ax_c", "friction")
+#: Parameters of the GG NLP: speed U [m/s], polar direction theta [rad] (in the slice form:
+#: unused), centre ax_c of the sweep (slice form: the fixed ax) [m/s^2], road friction scale
+#: friction (λμ, Sec 7.3.1) [-].
+GG_PARAMETERS = ParameterLayout((("U", 1), ("theta", 1), ("ax_c", 1), ("friction", 1)))
 
 
 def build_gg_problem(
@@ -122,8 +127,9 @@ def build_gg_problem(
     names = ["delta", "V", "r", "w1", "w2", "w3", "w4", "u_tb", *extra_names, "rho"]
     scale = np.r_[0.1, 2.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, extra_scale, 10.0]
     z = ca.SX.sym("z", len(names))
-    p = ca.SX.sym("p", len(P_NAMES))
-    U, theta, ax_c, friction = p[0], p[1], p[2], p[3]
+    layout = GG_PARAMETERS
+    p = ca.SX.sym("p", layout.size)
+    U, theta, ax_c, friction = (layout.get(p, name) for name in ("U", "theta", "ax_c", "friction"))
     w = z * scale
     delta, V, r = w[0], w[1], w[2]
     omega = w[3:7] * U / R
@@ -215,10 +221,11 @@ def build_gg_problem(
         lbg=lbg,
         ubg=ubg,
         z_names=tuple(names),
-        p_names=P_NAMES,
+        p_names=layout.names,
         g_names=tuple(g_names + g_in_names),
         unpack=unpack,
         meta={
+            "parameters": layout,
             "scale": scale,
             "form": form,
             "locked_exact": locked_exact,

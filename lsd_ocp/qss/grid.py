@@ -10,7 +10,8 @@ is zero (a pure feasibility problem, Eq 6.5-6.6); with free diff inputs (the act
 pressure) a small regularisation ``EPS_REG * sum(z_diff^2)`` picks the least pressure that makes
 the point feasible, unless the caller fixes the inputs through their bounds.
 
-The NLP is built once per car (parameters ``p = [U, ax, ay, friction]``) and warm-started along
+The NLP is built once per car (parameters :data:`FEASIBILITY_PARAMETERS`: ``U``, ``ax``, ``ay``,
+``friction``, read and packed by name) and warm-started along
 each grid row (constant ax, ay increasing), each row seeded from its neighbour row.
 """
 
@@ -23,13 +24,20 @@ import casadi as ca
 import numpy as np
 
 from lsd_ocp import interrupt
+from lsd_ocp.models.parameters import ParameterLayout
 from lsd_ocp.qss.envelope import GGVMap
-from lsd_ocp.qss.gg_problem import POINT_OUTPUTS, build_gg_problem, initial_guess
+from lsd_ocp.qss.gg_problem import (
+    GG_PARAMETERS,
+    POINT_OUTPUTS,
+    build_gg_problem,
+    initial_guess,
+)
 from lsd_ocp.qss.nlp import Problem, Solution, Solver
 from lsd_ocp.smooth import EPS_UNIT, smooth_relu
 
-#: Parameters of the feasibility NLP.
-FEAS_P_NAMES = ("U", "ax", "ay", "friction")
+#: Parameters of the feasibility NLP: speed U [m/s], the fixed accelerations ax and ay
+#: [m/s^2], road friction scale friction (λμ, Sec 7.3.1) [-].
+FEASIBILITY_PARAMETERS = ParameterLayout((("U", 1), ("ax", 1), ("ay", 1), ("friction", 1)))
 #: Weight of the regularisation on free differential inputs (scaled to order one), -.
 EPS_REG = 1e-4
 
@@ -50,10 +58,11 @@ def build_feasibility_problem(
     Returns
     -------
     Problem
-        Decision vector: the GG vector without ``rho``; parameters ``[U, ax, ay, friction]``
-        [m/s, m/s^2, m/s^2, -].  ``unpack(z, p)`` returns :data:`POINT_OUTPUTS` and
-        ``meta["trim"]`` is a Function ``trim(z, p) -> (x, u, a_lt)`` giving the vehicle
-        Function's inputs at the trimmed point (``x = [U, V, r, omega1..4]``,
+        Decision vector: the GG vector without ``rho``; parameters
+        :data:`FEASIBILITY_PARAMETERS` (``U``, ``ax``, ``ay``, ``friction``) [m/s, m/s^2,
+        m/s^2, -]; ``meta["parameters"]`` is that layout.  ``unpack(z, p)`` returns
+        :data:`POINT_OUTPUTS` and ``meta["trim"]`` is a Function ``trim(z, p) -> (x, u, a_lt)``
+        giving the vehicle Function's inputs at the trimmed point (``x = [U, V, r, omega1..4]``,
         ``u = [delta, throttle, brake, diff inputs or T_bias]``, ``a_lt = [ax, ay]``).
     """
     base = build_gg_problem(
@@ -62,10 +71,12 @@ def build_feasibility_problem(
     scale = base.meta["scale"]
     n = base.n_z - 1
     z = ca.SX.sym("z", n)
-    p = ca.SX.sym("p", len(FEAS_P_NAMES))
-    U, ax, ay, friction = p[0], p[1], p[2], p[3]
+    layout = FEASIBILITY_PARAMETERS
+    p = ca.SX.sym("p", layout.size)
+    U, ax, ay, friction = (layout.get(p, name) for name in ("U", "ax", "ay", "friction"))
     z_full = ca.vertcat(z, ay / scale[-1])
-    p_full = ca.vertcat(U, 0.0, ax, friction)  # [U, theta (unused in slice form), ax_c, friction]
+    # theta is unused in the slice form
+    p_full = GG_PARAMETERS.stack(U=U, theta=0.0, ax_c=ax, friction=friction)
     g = ca.substitute(base.g, ca.vertcat(base.z, base.p), ca.vertcat(z_full, p_full))
     n_extra = base.meta["n_extra"]
     extra_z = z[8 : 8 + n_extra]
@@ -96,11 +107,11 @@ def build_feasibility_problem(
         lbg=base.lbg,
         ubg=base.ubg,
         z_names=base.z_names[:-1],
-        p_names=FEAS_P_NAMES,
+        p_names=layout.names,
         g_names=base.g_names,
         unpack=unpack,
-        meta={**base.meta, "scale": scale[:-1], "trim": trim, "form": "feasibility",
-              "gg_problem": base},
+        meta={**base.meta, "parameters": layout, "scale": scale[:-1], "trim": trim,
+              "form": "feasibility", "gg_problem": base},
     )
 
 
@@ -201,6 +212,10 @@ class FeasibilitySolver:
         return Solution(True, "Newton_Succeeded", 0, z, np.zeros(pr.n_z), np.zeros(pr.n_g), 0.0,
                         dt)
 
+    def parameters(self, U: float, ax: float, ay: float, friction: float = 1.0) -> np.ndarray:
+        """The NLP's parameter vector at (U, ax, ay, friction), packed by name."""
+        return self.problem.meta["parameters"].pack(U=U, ax=ax, ay=ay, friction=friction)
+
     def guess(self, U: float, ax: float, ay: float) -> np.ndarray:
         """A cold start from the GG problem's plausible initial guess."""
         return initial_guess(self.problem.meta["gg_problem"], U, ax, ay, self.wheelbase)[:-1]
@@ -219,7 +234,7 @@ class FeasibilitySolver:
         """Solve one point, trying each start (a :class:`Solution` warm-starts with its
         multipliers), then a cold guess.  Returns the first converged solution, else the first
         attempt."""
-        p = np.array([U, ax, ay, friction], dtype=float)
+        p = self.parameters(U, ax, ay, friction)
         tries = [*list(starts or []), self.guess(U, ax, ay)]
         lo = self.problem.lbz if lbz is None else lbz
         hi = self.problem.ubz if ubz is None else ubz
@@ -242,7 +257,7 @@ class FeasibilitySolver:
 
     def point_values(self, sol: Solution, U: float, ax: float, ay: float, friction: float = 1.0):
         """(outputs dict, x, u, a_lt) of a solved point."""
-        p = np.array([U, ax, ay, friction], dtype=float)
+        p = self.parameters(U, ax, ay, friction)
         vals = self.problem.unpack(sol.z, p)
         outs = {k: np.asarray(v).ravel() for k, v in zip(POINT_OUTPUTS, vals, strict=True)}
         x, u, a = (np.asarray(v).ravel() for v in self.trim(sol.z, p))
@@ -307,7 +322,7 @@ class FeasibilitySolver:
                 if nb is not None:
                     starts.append(nb.z if prev is not None else nb)
                 sol = None
-                p_pt = np.array([U, ax_g[i], ay_g[jj], friction])
+                p_pt = self.parameters(U, ax_g[i], ay_g[jj], friction)
                 for st in starts[:1] + starts[2:]:
                     sol = self._try_newton(st.z if isinstance(st, Solution) else st, p_pt)
                     if sol is not None:
