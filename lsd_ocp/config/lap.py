@@ -42,7 +42,7 @@ class LapConfig(StrictModel):
     method: Literal["qss", "transient"] = Field("qss", description="QSS (Sec 5.3) or transient")
     source: TrackSource
     friction: Bounded(0.05, 2.0, "1") = Field(
-        1.0, description="road friction scale lambda_mu (Sec 7.3.1) [-]"
+        1.0, description="road friction scale (λμ, Sec 7.3.1) [-]"
     )
     qss: QSSLapSettings = Field(default_factory=QSSLapSettings)
     transient: TransientSettings = Field(default_factory=TransientSettings)

@@ -129,7 +129,9 @@ class Manoeuvre(StrictModel):
     start_speed: Speed | None = Field(
         None, description="initial speed [m/s]; default: the first target speed"
     )
-    friction: Bounded(0.05, 2.0, "1") = Field(1.0, description="road friction scale lambda_mu")
+    friction: Bounded(0.05, 2.0, "1") = Field(
+        1.0, description="road friction scale (λμ, Sec 7.3.1) [-]"
+    )
     clutch_pressure_bar: Bounded(0.0, 200.0, "bar") = Field(
         0.0, description="active LSD only: constant clutch pressure [bar]"
     )
