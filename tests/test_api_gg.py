@@ -187,3 +187,15 @@ def test_bad_input_is_the_cli_line(tmp_path):
         ggv(car, [20.0], grid=0.0)
     with pytest.raises(InputError, match="friction"):
         ggv(car, [20.0], friction=-1.0)
+
+
+#: Envelope areas of configs/rwd_touring_car.yaml at 20 and 60 m/s ((m/s^2)^2), recorded with
+#: `lsd-ocp gg configs/rwd_touring_car.yaml --speeds 20,60` on 4c75d84, before the study API.
+AREAS_BEFORE_THE_API = (457.69455437007156, 338.11846900215846)
+
+
+def test_gg_areas_of_the_shipped_car_are_the_numbers_before_the_api():
+    """Issue 16, 'same numbers as before' (the bend's lap times: tests/test_api_lap.py)."""
+    res = ggv(Car.load(RWD), [20.0, 60.0])
+    assert res.converged
+    assert [res.area(u) for u in (20.0, 60.0)] == pytest.approx(AREAS_BEFORE_THE_API, rel=1e-6)
