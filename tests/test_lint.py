@@ -13,8 +13,8 @@ from conftest import ROOT
 def test_ruff_clean():
     ruff = shutil.which("ruff")
     cmd = [ruff] if ruff else [sys.executable, "-m", "ruff"]
-    proc = subprocess.run([*cmd, "check", "lsd_ocp", "tests", "benchmarks"], cwd=ROOT,
-                          capture_output=True, text=True)
+    proc = subprocess.run([*cmd, "check", "lsd_ocp", "tests", "benchmarks", "examples"],
+                          cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
