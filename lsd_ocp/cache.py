@@ -20,7 +20,8 @@ namespace              budget      holds
 ``ocp_solver``         50 000 var  IPOPT solvers per mesh structure (cold / warm starts)
 ``locked_solution``    1 solution  the last converged locked lap (the optimal warm start)
 ``fit_model``          4 models    passive plate-fit residual models per clutch friction law
-``sweep``              8 objects   per-worker solvers and tracks of a sweep
+``sweep``              8 objects   per-worker tracks of a sweep (its solvers: ``gg_solver``...)
+``track_source``       32 files    where each key of a loaded track file is (error lines)
 =====================  ==========  =========================================================
 
 The two ``ocp_*`` namespaces keep, per problem structure (mesh, mode, collocation; the
@@ -60,6 +61,7 @@ BUDGETS: dict[str, int] = {
     "locked_solution": 1,
     "fit_model": 4,
     "sweep": 8,
+    "track_source": 32,
 }
 
 

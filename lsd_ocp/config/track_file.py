@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from lsd_ocp.cache import CACHE
 from lsd_ocp.config.loader import Source, dump_resolved, load_data, validate
 from lsd_ocp.errors import InputError
 from lsd_ocp.track import Track, TrackError, _where
@@ -30,7 +31,7 @@ def load_lap_config(
     from lsd_ocp.config.lap import LapConfig
 
     data, src = load_data(path)
-    _SOURCES[str(Path(path).resolve())] = src  # where each key is, for geometry errors
+    CACHE.put("track_source", str(Path(path).resolve()), src)  # key lines, for geometry errors
     if isinstance(data, dict):
         if diff is not None:
             ddata = {"type": str(diff)} if str(diff) in ("open", "locked") else load_data(diff)[0]
@@ -52,16 +53,13 @@ def load_lap_config(
 _DATA_KEY = {"csv": "file", "logged": "file", "segments": "segments"}
 
 
-#: Key locations of the track files loaded by :func:`load_lap_config` (resolved path -> Source).
-_SOURCES: dict[str, Source] = {}
-
-
 def located(
     path: str | Path, key: tuple[str, ...], message: str, src: Source | None = None
 ) -> InputError:
     """An error ``file:line: key.path: message`` for a key of the track file ``path``."""
     try:
-        src = src or _SOURCES.get(str(Path(path).resolve())) or load_data(path)[1]
+        src = (src or CACHE.get("track_source", str(Path(path).resolve()))
+               or load_data(path)[1])
         f, line = src.locate(key)
     except Exception:  # the file loaded a moment ago; fall back to naming it
         f, line = Path(path), None
