@@ -3,18 +3,24 @@
 A track file names the vehicle config (``vehicle:``, usually a path to a car YAML), the method
 (``qss`` or ``transient``), the track geometry (``source:``, see ``config/track.py``) and the
 road friction scale of thesis Sec 7.3.1 (``friction``, multiplying both tyre friction peaks).
+Optional ``sectors: [s1, s2, ...]``: the sector boundaries [m] along the centreline that
+``lsd-ocp compare`` times (default: thirds of the lap); :func:`check_sectors` checks them
+against the track's length once the geometry is built.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from itertools import pairwise
+from pathlib import Path
+from typing import Annotated, Literal
 
-from pydantic import Field
+from pydantic import AfterValidator, Field
 
 from lsd_ocp.config._base import Bounded, BoundedInt, IncreasingSpeeds, Speed, StrictModel
 from lsd_ocp.config.car import CarConfig
 from lsd_ocp.config.ocp import TransientSettings
 from lsd_ocp.config.track import TrackSource
+from lsd_ocp.errors import ConfigError
 
 
 class QSSLapSettings(StrictModel):
@@ -33,6 +39,32 @@ class QSSLapSettings(StrictModel):
     )
 
 
+def _sector_list(values: list[float]) -> list[float]:
+    if not values:
+        raise ValueError("expected a list of increasing sector boundaries in metres along the "
+                         "track, got an empty list (leave the key out for thirds of the lap)")
+    if any(b <= a for a, b in pairwise(values)):
+        raise ValueError(f"expected strictly increasing sector boundaries in metres, got "
+                         f"{[float(v) for v in values]}")
+    return values
+
+
+#: Sector boundaries [m] along the centreline: positive, strictly increasing, not empty.
+SectorList = Annotated[list[Bounded(0.0, 1.0e6, "m", lo_open=True)],
+                       AfterValidator(_sector_list)]
+
+
+def check_sectors(sectors: list[float] | None, length: float, path: str | Path) -> None:
+    """The ``sectors`` of the track file ``path`` lie inside (0, ``length``) [m]; raises the
+    one-line ConfigError ``<path>: sectors: ...`` otherwise (the schema checks the rest)."""
+    if sectors is None:
+        return
+    bad = [float(s) for s in sectors if not 0.0 < float(s) < float(length)]
+    if bad:
+        raise ConfigError(f"{path}: sectors: expected sector boundaries inside the lap, 0 < s < "
+                         f"{float(length):.6g} m (the centreline length), got {bad[0]:g} m")
+
+
 class LapConfig(StrictModel):
     """A track file."""
 
@@ -43,6 +75,10 @@ class LapConfig(StrictModel):
     source: TrackSource
     friction: Bounded(0.05, 2.0, "1") = Field(
         1.0, description="road friction scale (λμ, Sec 7.3.1) [-]"
+    )
+    sectors: SectorList | None = Field(
+        None, description="sector boundaries along the centreline [m] (strictly increasing, "
+        "inside the lap) for the sector times of lsd-ocp compare; default: thirds of the lap"
     )
     qss: QSSLapSettings = Field(default_factory=QSSLapSettings)
     transient: TransientSettings = Field(default_factory=TransientSettings)
