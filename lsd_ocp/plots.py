@@ -30,12 +30,17 @@ def save(fig, path: str | Path) -> Path:
 
 def make_gg_envelopes_figure(results: list):
     """GG-V envelopes (thesis Ch. 5): one panel per speed, the cars overlaid (mirrored to
-    ay < 0), unconverged points marked.  ``results`` are :class:`lsd_ocp.qss.gg.GGResult`."""
+    ay < 0), unconverged points marked.  ``results`` are :class:`lsd_ocp.qss.gg.GGResult`.
+
+    The panels share their axes (same scale at every speed); the a_x label is on the left
+    column only and the a_y label under the lowest panel of each column, and the constrained
+    layout keeps labels and tick labels clear of the neighbouring panels."""
     speeds = sorted({float(s) for r in results for s in r.speeds})
     n = len(speeds)
     cols = min(n, 3)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False,
+                             sharex=True, sharey=True, layout="constrained")
     for k, U in enumerate(speeds):
         ax = axes[k // cols][k % cols]
         for i, res in enumerate(results):
@@ -55,15 +60,73 @@ def make_gg_envelopes_figure(results: list):
                     label="unconverged" if i == 0 else None,
                 )
         ax.set_title(f"U = {U:g} m/s")
-        ax.set_xlabel("lateral acceleration a_y [m/s²]")
-        ax.set_ylabel("longitudinal acceleration a_x [m/s²]")
+        if k % cols == 0:
+            ax.set_ylabel("longitudinal acceleration a_x [m/s²]")
+        if k + cols >= n:  # no panel below: this column's a_y axis is labelled here
+            ax.set_xlabel("lateral acceleration a_y [m/s²]")
+            ax.tick_params(labelbottom=True)
         ax.set_aspect("equal")
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.legend(fontsize=8)
     for k in range(n, rows * cols):
-        axes[k // cols][k % cols].axis("off")
+        axes[k // cols][k % cols].remove()
     fig.suptitle("GG-V envelopes")
+    return fig
+
+
+def gg_surface_grid(res) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The GG-V envelopes of ``res`` (:class:`lsd_ocp.qss.gg.GGResult`) as one surface
+    (a_y, a_x, U): row j is the closed envelope at speed j, its boundary points (a_y >= 0,
+    thesis Sec 5.2) followed by their mirror image (a_y < 0) in reverse order.  An unconverged
+    point is filled in linearly from its converged neighbours along the envelope.  Returns
+    ``(AY, AX, U)`` arrays of shape (speeds, 2 points) [m/s^2, m/s^2, m/s], or None when fewer
+    than two speeds have two converged points each (no surface to draw)."""
+    rows = []
+    for env in sorted(res.envelopes, key=lambda e: e.speed):
+        ok = np.asarray(env.converged, bool)
+        if ok.sum() < 2:
+            continue
+        idx = np.arange(ok.size)
+        ay = np.interp(idx, idx[ok], np.asarray(env.ay, float)[ok])
+        axx = np.interp(idx, idx[ok], np.asarray(env.ax, float)[ok])
+        rows.append((np.r_[ay, -ay[::-1]], np.r_[axx, axx[::-1]], env.speed))
+    if len(rows) < 2 or len({r[0].size for r in rows}) != 1:
+        return None
+    AY = np.array([r[0] for r in rows])
+    AX = np.array([r[1] for r in rows])
+    UU = np.repeat(np.array([[r[2]] for r in rows], float), AY.shape[1], axis=1)
+    return AY, AX, UU
+
+
+def make_gg_surface_figure(results: list):
+    """The GG-V surface (thesis Ch. 5): the envelopes of each car stacked over speed as one
+    surface in (a_y, a_x, U) (:func:`gg_surface_grid`), the envelopes drawn on it; the first
+    car coloured by speed, the others translucent.  ``results`` are
+    :class:`lsd_ocp.qss.gg.GGResult`; None when none has two speeds to span."""
+    grids = [(res, gg_surface_grid(res)) for res in results]
+    grids = [(res, g) for res, g in grids if g is not None]
+    if not grids:
+        return None
+    fig = plt.figure(figsize=(8, 6.5), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (res, (AY, AX, UU)) in enumerate(grids):
+        colour = colours[i % len(colours)]
+        if i == 0:
+            ax.plot_surface(AY, AX, UU, cmap="viridis", alpha=0.75, linewidth=0,
+                            antialiased=True)
+        else:
+            ax.plot_surface(AY, AX, UU, color=colour, alpha=0.35, linewidth=0)
+        for j in range(AY.shape[0]):
+            ax.plot(AY[j], AX[j], UU[j], "-", color="k" if i == 0 else colour, lw=0.8,
+                    label=res.name if j == 0 else None)
+    ax.set_xlabel("lateral a_y [m/s²]")
+    ax.set_ylabel("longitudinal a_x [m/s²]")
+    ax.set_zlabel("speed U [m/s]")
+    ax.view_init(elev=22, azim=-60)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title("GG-V surface")
     return fig
 
 

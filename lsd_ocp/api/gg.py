@@ -588,12 +588,17 @@ class GGResult(Result):
 
     def plot(self, *, envelopes: bool = True, grid: bool = True, **_: Any) -> dict[str, Any]:
         """Figures by PNG suffix: ``""`` the envelopes, ``"diff"`` the differential traces
-        (``envelopes=True``); with a grid (``grid=True``) ``"grid_<U>"`` the handling maps
-        per speed (Figs 6.2-6.13), ``"active_<U>"`` the active-LSD maps (Figs 6.20-6.23) and
-        ``"bode"`` the steer -> yaw-rate response (Figs 6.14-6.15).  Nothing is written."""
+        and, for two speeds or more, ``"surface"`` the GG-V surface in (a_y, a_x, U)
+        (:func:`lsd_ocp.plots.make_gg_surface_figure`) (``envelopes=True``); with a grid
+        (``grid=True``) ``"grid_<U>"`` the handling maps per speed (Figs 6.2-6.13),
+        ``"active_<U>"`` the active-LSD maps (Figs 6.20-6.23) and ``"bode"`` the steer ->
+        yaw-rate response (Figs 6.14-6.15).  Nothing is written."""
         from lsd_ocp.qss import handling_plots as hp
 
         figs = plot_envelopes([self]) if envelopes else {}
+        surface = plots.make_gg_surface_figure([self.envelopes]) if envelopes else None
+        if surface is not None:
+            figs["surface"] = surface
         if grid and self.grid is not None:
             for m in self.grid.maps:
                 figs[f"grid_{m.speed:g}"] = hp.make_handling_figure(m, self.name)
