@@ -510,9 +510,21 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
     default=None,
     help="HDF5 file (default: results/<track>_<method>.h5); PNGs go beside it.",
 )
+@click.option(
+    "--sensitivities",
+    "sensitivities",
+    is_flag=False,
+    flag_value="all",
+    default=None,
+    metavar="[KEY,...]",
+    help="Transient only: lap-time sensitivities dT/dp from the solve (envelope theorem, "
+    "docs/sensitivities.md) to the named parameters KEY,... (without KEYs: all), printed "
+    "by magnitude, stored as the HDF5 group 'sensitivities' and <stem>_sensitivities.png.",
+)
 @_report_errors
 def lap(
-    track: Path, method: str | None, diff: str | None, friction: float | None, output: Path | None
+    track: Path, method: str | None, diff: str | None, friction: float | None,
+    output: Path | None, sensitivities: str | None = None,
 ) -> None:
     """Lap time of the car named in the TRACK file."""
     from lsd_ocp.jobs import lap as job
@@ -529,6 +541,13 @@ def lap(
     from lsd_ocp.config.track_file import track_method
 
     method = method or track_method(track)
+    sens: bool | list[str] | None = None
+    if sensitivities is not None:
+        if method != "transient":
+            raise InputError("--sensitivities needs --method transient (they are derivatives "
+                             "of the transient OCP's optimum)")
+        sens = (True if sensitivities.strip() in ("", "all")
+                else [k.strip() for k in sensitivities.split(",") if k.strip()])
     if method == "transient":
         from lsd_ocp.jobs.lap_transient import run_transient
 
@@ -538,6 +557,7 @@ def lap(
             friction=friction,
             output=output,
             progress=lambda msg: click.echo(f"  {msg}", err=True),
+            sensitivities=sens,
         )
         click.echo(
             f"{result.name}: transient lap time {result.lap_time:.3f} s, IPOPT "
@@ -548,6 +568,11 @@ def lap(
             f"constraints; build {result.build_time:.2f} s, solve "
             f"{result.solve_time:.2f} s"
         )
+        if result.sensitivities is not None:
+            sv = result.sensitivities
+            click.echo(f"lap-time sensitivities at the optimum ({sv.cost * 1e3:.1f} ms, "
+                       f"{100.0 * sv.cost / max(result.solve_time, 1e-12):.2f} % of the solve):")
+            click.echo(sv.table())
         for path in result.files:
             click.echo(f"wrote {path}")
         return

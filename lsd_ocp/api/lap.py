@@ -42,6 +42,7 @@ from lsd_ocp.qss.pipeline import ggv_map, lap_on_track, map_speeds
 
 if TYPE_CHECKING:
     from lsd_ocp.ocp.result import TransientResult
+    from lsd_ocp.ocp.sensitivity import KktPoint, Sensitivities
 
 __all__ = ["DIFF_MODES", "Lap", "QSSLap", "check_mesh_step", "lap_settings", "min_time_lap",
            "outside_map_warning", "plot_laps", "qss_lap", "qss_map_speeds"]
@@ -602,9 +603,55 @@ class Lap(Result):
     differential: str = ""
     _track: Track | None = field(default=None, repr=False)
     _car: Car | None = field(default=None, repr=False)
+    _kkt: KktPoint | None = field(default=None, repr=False)
+    _sensitivities: Sensitivities | None = field(default=None, repr=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.result[name]
+
+    def sensitivities(self, keys: list[str] | tuple[str, ...] | None = None) -> Sensitivities:
+        """Lap-time sensitivities ``dT*/dp`` to the named NLP parameters, from this solve
+        (docs/sensitivities.md, :mod:`lsd_ocp.ocp.sensitivity`).
+
+        The envelope theorem at the KKT point: ``dT*/dp = T_nom d(f + lam_g^T g)/dp`` at fixed
+        ``(x*, lam_g*)``, one Function evaluation for the whole list (a local derivative: the
+        same racing line and the same active constraints).  The table is kept on the lap:
+        :meth:`to_result_file` writes it (HDF5 group ``sensitivities``) and :meth:`plot` draws
+        it (figure ``sensitivities``).
+
+        Parameters
+        ----------
+        keys : list of str, optional
+            Parameter names (``friction``, ``eps_dw`` and the car's named parameters);
+            default: all of them.
+
+        Returns
+        -------
+        Sensitivities
+            Sorted by magnitude: key, value [s per unit], unit, per-percent value [s].
+
+        Raises
+        ------
+        InputError
+            A key that is not a parameter (one line, listing the valid ones); a lap read from
+            a file asked for keys its stored table does not have.
+        SolverError
+            The lap did not converge (its point is not a KKT point).
+        """
+        from lsd_ocp.ocp.sensitivity import lap_sensitivities
+
+        if self._kkt is None:
+            if self._sensitivities is None:
+                raise InputError(f"{self.name}: sensitivities need the solved problem (a lap "
+                                 "read from a file keeps only a stored sensitivities table, "
+                                 "and this one has none)")
+            return self._sensitivities if keys is None else self._sensitivities.subset(keys)
+        try:
+            sens = lap_sensitivities(self._kkt, keys, lap_time=self.lap_time)
+        except SolverError as exc:
+            raise SolverError(f"{self.name}: {exc}", result=self) from None
+        self._sensitivities = sens
+        return sens
 
     @property
     def lap_time(self) -> float:
@@ -682,10 +729,14 @@ class Lap(Result):
         from lsd_ocp.ocp.result import GROUP
 
         variables, gattrs = self.result.to_group()
+        groups, group_attrs = {GROUP: variables}, {GROUP: gattrs}
+        if self._sensitivities is not None:  # Lap.sensitivities() was called
+            groups["sensitivities"], group_attrs["sensitivities"] = \
+                self._sensitivities.to_group()
         return results.ResultFile(
             kind="lap",
-            groups={GROUP: variables},
-            group_attrs={GROUP: gattrs},
+            groups=groups,
+            group_attrs=group_attrs,
             attrs={"config_yaml": self.config_yaml, "config_file": self.config_file,
                    "name": self.name, "differential": self.differential, "mode": self.mode,
                    "transient_settings": self.settings.model_dump_json()},
@@ -719,11 +770,21 @@ class Lap(Result):
             raise InputError(f"{path}: transient_settings: expected the transient settings "
                              "(JSON) of a transient lap result file") from None
         result = from_group(grp, ga)
+        sens = None
+        if "sensitivities" in rf.groups:
+            from lsd_ocp.ocp.sensitivity import Sensitivities
+
+            try:
+                sens = Sensitivities.from_group(rf.groups["sensitivities"],
+                                                rf.group_attrs.get("sensitivities", {}))
+            except (KeyError, ValueError):
+                raise InputError(f"{path}: sensitivities: expected the datasets key, value, "
+                                 "unit and per_percent of equal length") from None
         return cls(name=str(rf.attrs.get("name", "lap")), result=result,
                    mode=str(rf.attrs.get("mode", result.attrs.get("mode", ""))),
                    settings=settings, config_yaml=str(rf.attrs.get("config_yaml", "")),
                    config_file=str(rf.attrs.get("config_file", "")),
-                   differential=str(rf.attrs.get("differential", "")))
+                   differential=str(rf.attrs.get("differential", "")), _sensitivities=sens)
 
     @property
     def title(self) -> str:
@@ -735,8 +796,15 @@ class Lap(Result):
         """``{"map": ..., "traces": ..., "wear": ...}``: the racing line coloured by speed and
         by lock state (Fig 7.2), the speed / steer / torque / ``T_lock`` / wheel-speed
         traces (Figs 7.4-7.5) and the driven-wheel wear energy (Fig 7.3); the CLI's
-        ``<stem>_map.png``, ``_traces.png``, ``_wear.png``.  ``title`` replaces the title."""
-        return plot_laps([self], title=options.get("title", self.title))
+        ``<stem>_map.png``, ``_traces.png``, ``_wear.png``.  ``title`` replaces the title.
+        With a sensitivities table (:meth:`sensitivities`) also ``"sensitivities"``: the
+        lap-time change per +1 % of each parameter (``<stem>_sensitivities.png``)."""
+        figs = plot_laps([self], title=options.get("title", self.title))
+        if self._sensitivities is not None:
+            figs["sensitivities"] = self._sensitivities.figure(
+                f"{self.name}: {self.mode} differential, {self.lap_time:.3f} s: lap-time "
+                "sensitivities")
+        return figs
 
 
 def plot_laps(laps: list[Lap], *, title: str | None = None) -> dict[str, Any]:
@@ -831,7 +899,8 @@ def min_time_lap(
     SolverError
         ``check`` and IPOPT did not converge.
     """
-    from lsd_ocp.ocp.strategy import resolve_mode, solve_lap
+    from lsd_ocp.ocp.sensitivity import solve_lap_kkt
+    from lsd_ocp.ocp.strategy import resolve_mode
 
     track = _as_track(track)
     car = _as_car(car)
@@ -845,13 +914,15 @@ def min_time_lap(
     geometry = track.geometry
     check_mesh_step(track.path, geometry, st, settings is None)
     try:
-        result, _problem, _build = solve_lap(cfg.vehicle, geometry, st, mode=mode,
-                                             friction=cfg.friction, progress=progress)
+        # solve_lap's strategy, keeping the final KKT point for Lap.sensitivities()
+        (result, _problem, _build), kkt = solve_lap_kkt(cfg.vehicle, geometry, st, mode=mode,
+                                                        friction=cfg.friction, progress=progress)
     except InputError as exc:  # a setting of the transient section
         raise InputError(f"{track.path}: {exc}") from None
     lap = Lap(name=cfg.name, result=result, mode=mode, settings=st, config_yaml=text,
               config_file=str(track.path), differential=cfg.vehicle.differential.type,
-              _track=track, _car=car if car is not None and diff_file is None else None)
+              _track=track, _car=car if car is not None and diff_file is None else None,
+              _kkt=kkt)
     if check and not lap.converged:
         raise SolverError(f"{lap.name}: IPOPT did not converge ({lap.ipopt_status}, "
                           f"{lap.iterations} iterations)", result=lap)

@@ -40,6 +40,7 @@ class TransientJob:
     files: list[Path] = field(default_factory=list)
     result: Any = None
     lap: Any = None
+    sensitivities: Any = None
 
 
 def run_transient(
@@ -50,6 +51,7 @@ def run_transient(
     output: Path | None = None,
     progress: Callable[[str], None] | None = None,
     settings: Any = None,
+    sensitivities: bool | list[str] | tuple[str, ...] | None = None,
 ) -> TransientJob:
     """Solve the transient minimum-time problem of a track file and write its results.
 
@@ -69,6 +71,11 @@ def run_transient(
         Receives one-line progress messages.
     settings : TransientSettings, optional
         Replaces the track file's ``transient:`` section (default: that section).
+    sensitivities : bool or list of str, optional
+        True: the lap-time sensitivities to every named parameter, a list: to those
+        (:meth:`lsd_ocp.api.lap.Lap.sensitivities`), stored as the HDF5 group
+        ``sensitivities`` and drawn as ``<stem>_sensitivities.png``; an unknown key raises
+        InputError before the solve.  Not computed for an unconverged lap.
 
     Returns
     -------
@@ -83,8 +90,12 @@ def run_transient(
     from lsd_ocp.api.track import Track
     from lsd_ocp.config.track_file import build_lap_track, load_lap_config
     from lsd_ocp.jobs.common import check_outputs, default_output
+    from lsd_ocp.ocp.sensitivity import check_keys, known_keys
     from lsd_ocp.ocp.strategy import resolve_mode
 
+    sens_keys = None
+    if sensitivities is not None and sensitivities is not False:
+        sens_keys = check_keys(None if sensitivities is True else sensitivities, known_keys())
     mode_word = str(diff) if diff is not None and str(diff) in _MODE_WORDS else None
     diff_file = None if (diff is None or mode_word is not None) else diff
     cfg, text = load_lap_config(path, diff=diff_file, friction=friction)
@@ -95,7 +106,8 @@ def run_transient(
     out = Path(output) if output is not None else (
         default_output(cfg.name, f"_transient_{mode}.h5", "track")
     )
-    check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in ("map", "traces", "wear")],
+    pngs = ("map", "traces", "wear") + (("sensitivities",) if sens_keys else ())
+    check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in pngs],
                   inputs=[path, diff_file])
     track = Track(cfg, build_lap_track(path, cfg), text, Path(path))
     lap = min_time_lap(track, diff=api_diff, settings=settings, progress=progress, check=False)
@@ -105,6 +117,8 @@ def run_transient(
         solve_time=lap.solve_time, n_variables=lap.n_variables,
         n_constraints=lap.n_constraints, result=lap.result, lap=lap,
     )
+    if sens_keys and lap.converged:  # written with the lap (group and PNG)
+        job.sensitivities = lap.sensitivities(list(sens_keys))
     job.files.append(lap.to_hdf5(out))
     job.files.extend(lap.save_plots(out.with_suffix("")))
     if not lap.converged:
