@@ -11,7 +11,7 @@ import time
 import numpy as np
 from _util import ROOT, peak_rss_mib
 
-from lsd_ocp.jobs.common import load_car
+from lsd_ocp.api.car import Car
 from lsd_ocp.qss.pipeline import gg_solver, ggv_map
 
 
@@ -20,8 +20,7 @@ def main() -> None:
     ap.add_argument("--method", default="ipopt", choices=["ipopt", "sqpmethod"])
     ap.add_argument("--diff", default=None, help="differential YAML (default: the car's)")
     args = ap.parse_args()
-    lc = load_car(ROOT / "configs" / "rwd_touring_car.yaml", args.diff)
-    car = lc.car
+    car = Car.load(ROOT / "configs" / "rwd_touring_car.yaml", diff=args.diff).config
     settings = car.gg.model_copy(
         update={"solver": car.gg.solver.model_copy(update={"method": args.method})}
     )

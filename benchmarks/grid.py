@@ -13,8 +13,8 @@ import time
 import numpy as np
 from _util import ROOT, peak_rss_mib
 
-from lsd_ocp.jobs.common import load_car
-from lsd_ocp.jobs.handling import handling_settings
+from lsd_ocp.api.car import Car
+from lsd_ocp.api.gg import handling_settings
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.grid import FeasibilitySolver
@@ -27,8 +27,7 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=0.2)
     ap.add_argument("--diff", default=None, help="differential YAML (default: the car's)")
     args = ap.parse_args()
-    lc = load_car(ROOT / "configs" / "rwd_touring_car.yaml", args.diff)
-    car = lc.car
+    car = Car.load(ROOT / "configs" / "rwd_touring_car.yaml", diff=args.diff).config
     vm, tyre = build_models(car)
     t0 = time.perf_counter()
     gg = GGSolver(vm, tyre, car.gg).compute([args.speed])

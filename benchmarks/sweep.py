@@ -1,5 +1,7 @@
 """Wall time of the 9 x 9 drive x coast ramp sweep of QSS lap times on Brands Hatch
-(``configs/sweeps/ramp_9x9.yaml``, thesis Figs 5.6-5.8) with 1 and with 2 workers.
+(``configs/sweeps/ramp_9x9.yaml``, thesis Figs 5.6-5.8) with 1 and with 2 workers, run by
+the study API (:func:`lsd_ocp.api.sweep.sweep`: the points and their resumable file, without
+the CLI's PNGs).
 
 Run: ``python benchmarks/sweep.py [--workers 1 2] [--out DIR]`` (prints figures; no
 assertions).  Each run writes a fresh result file in a temporary directory, so nothing is
@@ -17,15 +19,7 @@ from pathlib import Path
 
 from _util import ROOT, peak_rss_mib
 
-from lsd_ocp.jobs.sweep import run_sweep
-
-
-class _Quiet:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
+from lsd_ocp.api.sweep import sweep
 
 
 def main() -> None:
@@ -41,16 +35,16 @@ def main() -> None:
         for n in args.workers:
             load0 = os.getloadavg()[0]
             t0 = time.perf_counter()
-            job = run_sweep(args.sweep, workers=n, output=out_dir / f"ramp_9x9_w{n}.h5",
-                            progress_factory=lambda total, name: _Quiet())
+            res = sweep(args.sweep, workers=n, output=out_dir / f"ramp_9x9_w{n}.h5")
             wall = time.perf_counter() - t0
             times[n] = wall
-            per = [r.wall_time for r in job.records if r is not None]
-            print(f"  {n} worker(s): {wall:7.1f} s wall ({job.n_done} done, {job.n_failed} "
-                  f"failed); {sum(per) / max(len(per), 1):.2f} s per point on its worker; "
-                  f"load average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
-            if job.best is not None:
-                b = job.best
+            stats = res.stats
+            per = [r.wall_time for r in res.records if r is not None]
+            print(f"  {n} worker(s): {wall:7.1f} s wall ({stats['done']} done, "
+                  f"{stats['failed']} failed); {sum(per) / max(len(per), 1):.2f} s per point on "
+                  f"its worker; load average {load0:.2f} -> {os.getloadavg()[0]:.2f}")
+            b = res.best()
+            if b is not None:
                 print(f"    optimum {b['objective']:.3f} s at "
                       + ", ".join(f"{k.split('.')[-1]} = {v}" for k, v in b["labels"].items()))
     if 1 in times:

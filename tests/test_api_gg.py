@@ -146,7 +146,7 @@ def test_plot_returns_figures_and_writes_nothing(gg, gg_grid, ph, tmp_path, monk
     figs = {**gg.plot(), **{f"g{k}": f for k, f in gg_grid.plot().items()},
             **ph.plot()}
     try:
-        assert set(gg.plot(envelopes=True, grid=False)) == {"", "diff"}
+        assert set(gg.plot(envelopes=True, grid=False)) == {"", "diff", "surface"}  # two speeds
         assert {"", "diff", "ggrid_20", "phases"} <= set(figs)
         assert all(isinstance(f, Figure) for f in figs.values())
         assert len(figs["phases"].axes) == 3  # Re(lambda), f_norm, N_diff at one speed

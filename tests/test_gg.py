@@ -12,8 +12,8 @@ import yaml
 from conftest import CONFIGS, ROOT
 
 from lsd_ocp import results
-from lsd_ocp.jobs import gg as gg_job
-from lsd_ocp.jobs.common import load_car
+from lsd_ocp.api.car import Car
+from lsd_ocp.api.gg import gg_result_file
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.gg_problem import build_gg_problem
@@ -24,9 +24,9 @@ G = 9.81
 
 
 def _solver(diff: str, points: int = 73) -> tuple[GGSolver, object]:
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml", CONFIGS / "diffs" / f"{diff}.yaml")
-    vm, tyre = build_models(lc.car)
-    return GGSolver(vm, tyre, lc.car.gg.model_copy(update={"points": points})), lc
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml", diff=CONFIGS / "diffs" / f"{diff}.yaml")
+    vm, tyre = build_models(car.config)
+    return GGSolver(vm, tyre, car.config.gg.model_copy(update={"points": points})), car
 
 
 @pytest.fixture(scope="module")
@@ -76,8 +76,8 @@ def test_table_5_5_active_at_least_locked_at_least_open(maps_20_60):
 def test_envelope_is_left_right_symmetric():
     # The car is symmetric, so a left-hand point mirrors a right-hand one (NUMERICS.md: check
     # the symmetry rather than assume it).
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml")
-    vm, tyre = build_models(lc.car)
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml")
+    vm, tyre = build_models(car.config)
     solver, _ = _solver("plate", points=9)
     env, sols = solver.envelope(30.0)
     k = 3
@@ -111,15 +111,15 @@ def _ideal_car(tmp_path):
                            roll_centre_height_rear=0.0)
     data["aero"]["drag_coefficient"] = 0.0
     (tmp_path / "ideal.yaml").write_text(yaml.safe_dump(data))
-    return load_car(tmp_path / "ideal.yaml"), tyre["pDy1"]
+    return Car.load(tmp_path / "ideal.yaml"), tyre["pDy1"]
 
 
 def test_steady_cornering_speed_matches_sqrt_mu_g_r(tmp_path):
     # Closed form: with load-insensitive tyres and no load transfer the peak lateral
     # acceleration is mu g, and the QSS speed on radius R is sqrt(mu g R) (issue 3).
-    lc, mu = _ideal_car(tmp_path)
-    vm, tyre = build_models(lc.car)
-    res = GGSolver(vm, tyre, lc.car.gg.model_copy(update={"points": 37})).compute(
+    car, mu = _ideal_car(tmp_path)
+    vm, tyre = build_models(car.config)
+    res = GGSolver(vm, tyre, car.config.gg.model_copy(update={"points": 37})).compute(
         [30.0, 40.0, 50.0])
     assert res.n_failed == 0
     for env in res.envelopes:
@@ -148,12 +148,13 @@ def test_qss_speed_on_brands_hatch_stays_inside_the_map_and_orders_the_diffs():
 
 
 def test_result_file_round_trip(tmp_path, maps_20_60):
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml", CONFIGS / "diffs" / "open.yaml")
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml", diff=CONFIGS / "diffs" / "open.yaml")
     res = maps_20_60["open"]
     res.meta.setdefault("diff", "open")
-    path = results.write(tmp_path / "gg.h5", gg_job.to_result_file(res, lc))
+    path = results.write(tmp_path / "gg.h5", gg_result_file(res, config_yaml=car.yaml_text,
+                                                            config_file=str(car.path)))
     back = results.read(path)
-    assert back.kind == "gg" and back.attrs["config_yaml"] == lc.yaml_text
+    assert back.kind == "gg" and back.attrs["config_yaml"] == car.yaml_text
     assert np.array_equal(back.groups["/"]["speeds"].data, [20.0, 60.0])
     env = back.groups["envelope"]
     assert np.array_equal(env["ax"].data, np.array([e.ax for e in res.envelopes]))

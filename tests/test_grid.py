@@ -10,12 +10,11 @@ import pytest
 from conftest import CONFIGS
 
 from lsd_ocp import results
-from lsd_ocp.api.gg import grid_group
+from lsd_ocp.api.car import Car
+from lsd_ocp.api.gg import check_grid_step, grid_group
 from lsd_ocp.api.phases import phases_group
 from lsd_ocp.config.handling import HandlingSettings, Weights
 from lsd_ocp.errors import InputError
-from lsd_ocp.jobs.common import load_car
-from lsd_ocp.jobs.handling import check_grid_step
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.grid import FeasibilitySolver
@@ -35,8 +34,8 @@ HS = HandlingSettings()
 
 
 def _setup(diff: str | None):
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml", CONFIGS / "diffs" / diff if diff else None)
-    car = lc.car
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml",
+                   diff=CONFIGS / "diffs" / diff if diff else None).config
     vm, tyre = build_models(car)
     gg = GGSolver(vm, tyre, car.gg.model_copy(update={"points": 25})).compute([U])
     fs = FeasibilitySolver(vm, tyre)
@@ -195,7 +194,7 @@ def test_bad_grid_steps(bad):
 
 def _solver(diff_file) -> FeasibilitySolver:
     """Feasibility solver of the RWD car with the differential ``diff_file`` (no envelope)."""
-    vm, tyre = build_models(load_car(CONFIGS / "rwd_touring_car.yaml", diff_file).car)
+    vm, tyre = build_models(Car.load(CONFIGS / "rwd_touring_car.yaml", diff=diff_file).config)
     return FeasibilitySolver(vm, tyre)
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import CONFIGS
 
-from lsd_ocp.jobs.common import load_car
+from lsd_ocp.api.car import Car
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.linear import (
@@ -27,8 +27,7 @@ from lsd_ocp.qss.linear import (
 def open_car():
     """The RWD car with an open diff and a negligible engine inertia: the case in which the
     model's wheel torques do not react to the states, as App. E assumes (T3, T4 as inputs)."""
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml", CONFIGS / "diffs" / "open.yaml")
-    car = lc.car
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml", diff=CONFIGS / "diffs" / "open.yaml").config
     eng = car.drivetrain.engine.model_copy(update={"inertia": 1e-9})
     dt = car.drivetrain.model_copy(update={"engine": eng})
     car = car.model_copy(update={"drivetrain": dt})

@@ -90,9 +90,9 @@ def test_every_numeric_option_has_a_finite_range_type():
 
 def test_option_ranges_agree_with_the_schema():
     """The command-line limits are those of the config keys they override."""
+    from lsd_ocp.api.gg import MAX_GRID_STEP, MIN_GRID_STEP
     from lsd_ocp.config._base import bounds_of
     from lsd_ocp.config.lap import LapConfig
-    from lsd_ocp.jobs.handling import MAX_GRID_STEP, MIN_GRID_STEP
 
     b = bounds_of(LapConfig.model_fields["friction"].metadata)
     assert (b.lo, b.hi) == cli.FRICTION_RANGE

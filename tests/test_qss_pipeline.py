@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from conftest import CONFIGS
 
+from lsd_ocp.api.car import Car
 from lsd_ocp.cache import CACHE
-from lsd_ocp.jobs.common import load_car
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.gg import GGSolver
 from lsd_ocp.qss.lap import qss_lap
@@ -22,7 +22,7 @@ AREAS_20_60 = (457.69455437007156, 338.11846900215846)
 
 @pytest.fixture(scope="module")
 def car():
-    return load_car(CONFIGS / "rwd_touring_car.yaml").car
+    return Car.load(CONFIGS / "rwd_touring_car.yaml").config
 
 
 def test_gg_areas_of_the_shipped_car_are_the_recorded_ones(car):
@@ -100,8 +100,8 @@ def test_an_edited_tir_file_is_a_new_solver(tmp_path):
         (CONFIGS / "rwd_touring_car.yaml").read_text()
         .replace("tyre: tyres/racing_slick.yaml", f"tyre: {tir}")
         .replace("differential: diffs/plate.yaml", f"differential: {CONFIGS}/diffs/plate.yaml"))
-    first = gg_solver(load_car(yaml_path).car, points=25)
-    assert gg_solver(load_car(yaml_path).car, points=25) is first
+    first = gg_solver(Car.load(yaml_path).config, points=25)
+    assert gg_solver(Car.load(yaml_path).config, points=25) is first
     text = tir.read_text()
     tir.write_text(text.replace("LMUY                     = 1 ", "LMUY                     = 0.9 "))
-    assert gg_solver(load_car(yaml_path).car, points=25) is not first
+    assert gg_solver(Car.load(yaml_path).config, points=25) is not first

@@ -13,11 +13,11 @@ import yaml
 from conftest import CONFIGS, ROOT
 
 from lsd_ocp import results
+from lsd_ocp.api.car import Car
 from lsd_ocp.config.loader import load
 from lsd_ocp.config.manoeuvre import DriverSettings, Manoeuvre
 from lsd_ocp.config.track import SegmentsSource
 from lsd_ocp.errors import ConfigError, InputError
-from lsd_ocp.jobs.common import load_car
 from lsd_ocp.jobs.sim import load_manoeuvre, run_sim
 from lsd_ocp.sim import Simulator, slip_saturation
 
@@ -31,12 +31,12 @@ CHECKS = [2.5, 3.9, 5.5]  # accelerating, steady, decelerating
 
 @pytest.fixture(scope="module")
 def run():
-    lc = load_car(CONFIGS / "rwd_touring_car.yaml")
+    car = Car.load(CONFIGS / "rwd_touring_car.yaml")
     src = SegmentsSource.model_validate(
         yaml.safe_load((ROOT / "tracks" / "sources" / "skid_pan.yaml").read_text())
     )
     track = src.build("skid_pan")
-    sim = Simulator(lc.car)
+    sim = Simulator(car.config)
     res = sim.run(track, DriverSettings(), lambda t, s: float(np.interp(t, PROFILE_T, PROFILE_U)),
                   6.0, start_speed=20.0, check_times=CHECKS)
     return sim, res

@@ -15,10 +15,10 @@ import sys
 import pytest
 from conftest import CONFIGS, ROOT
 
+from lsd_ocp.api.car import Car
 from lsd_ocp.config.differential import PlateConfig
 from lsd_ocp.config.handling import HandlingSettings
 from lsd_ocp.config.loader import load
-from lsd_ocp.jobs.common import load_car
 from lsd_ocp.models.build import build_models
 from lsd_ocp.qss.grid import FeasibilitySolver
 from lsd_ocp.qss.handling import phase_table
@@ -116,7 +116,7 @@ PHASES = {20.0: [("braking", -11.46, 4.80), ("entry", -6.37, 9.92)],
 def phase_rows():
     rows = {}
     for name, path in SETUPS.items():
-        vm, tyre = build_models(load_car(CONFIGS / "rwd_touring_car.yaml", path).car)
+        vm, tyre = build_models(Car.load(CONFIGS / "rwd_touring_car.yaml", diff=path).config)
         fs = FeasibilitySolver(vm, tyre)
         for U, pts in PHASES.items():
             rows[name, U] = phase_table(fs, name, U, pts, HS)

@@ -50,10 +50,19 @@ class Car:
     path: Path | None = None
 
     @classmethod
-    def load(cls, path: str | Path) -> Car:
-        """Read and validate a car file; raises ConfigError with one line per problem."""
+    def load(cls, path: str | Path, *, diff: str | Path | None = None) -> Car:
+        """Read and validate a car file; raises ConfigError with one line per problem.
+
+        ``diff`` (``"open"``, ``"locked"`` or a differential file, the CLI's ``--diff``)
+        replaces the car's differential *before* validation, so a car whose own differential
+        does not validate loads with another one; errors in the differential name ``diff``'s
+        file, and a file of another kind is the CLI's ``--diff`` error.
+        """
         data, src = load_data(path)
-        expect_kind(data, path, "car")
+        if diff is None:
+            expect_kind(data, path, "car")
+        else:
+            data = _put_diff(data, src, diff)
         return cls(validate(data, CarConfig, src), data, src, Path(path))
 
     @classmethod
@@ -83,20 +92,7 @@ class Car:
         """This car with another differential: ``"open"``, ``"locked"``, a differential YAML
         file, a :class:`~lsd_ocp.config.differential.DiffConfig` or a mapping of its keys."""
         src = Source(files=dict(self.source.files), lines=dict(self.source.lines))
-        _drop(src, ("differential",))
-        if isinstance(diff, BaseModel):
-            ddata = diff.model_dump(mode="json")
-        elif isinstance(diff, Mapping):
-            ddata = copy.deepcopy(dict(diff))
-        elif str(diff) in DIFF_WORDS:
-            ddata = {"type": str(diff)}
-        else:
-            ddata, dsrc = load_data(diff)
-            expect_kind(ddata, diff, "differential", "--diff")  # the CLI's message
-            src.files[("differential",)] = Path(diff).resolve()
-            for k, line in dsrc.lines.items():
-                src.lines[("differential", *k)] = line
-        data = {**copy.deepcopy(self.data), "differential": ddata}
+        data = _put_diff(copy.deepcopy(self.data), src, diff)
         return Car(validate(data, CarConfig, src), data, src, self.path)
 
     def with_values(self, values: Mapping[str, Any]) -> Car:
@@ -150,6 +146,33 @@ class Car:
         src = Source(files={(): where})
         return cls(validate(data, CarConfig, src), data, src,
                    None if path is None else Path(path))
+
+
+def _put_diff(data: Any, src: Source,
+              diff: str | Path | BaseModel | Mapping[str, Any]) -> Any:
+    """``data`` (a car's YAML tree) with its ``differential`` replaced by ``diff`` (a word of
+    :data:`DIFF_WORDS`, a differential file, a config or a mapping of its keys); ``src`` is
+    updated in place to locate the new keys (in ``diff``'s file).  A differential file of
+    another kind raises the CLI's ``--diff`` error; ``data`` that is not a mapping is returned
+    unchanged (its validation reports it)."""
+    dsrc = None
+    if isinstance(diff, BaseModel):
+        ddata = diff.model_dump(mode="json")
+    elif isinstance(diff, Mapping):
+        ddata = copy.deepcopy(dict(diff))
+    elif str(diff) in DIFF_WORDS:
+        ddata = {"type": str(diff)}
+    else:
+        ddata, dsrc = load_data(diff)
+        expect_kind(ddata, diff, "differential", "--diff")  # the CLI's message
+    if not isinstance(data, dict):
+        return data
+    _drop(src, ("differential",))
+    if dsrc is not None:
+        src.files[("differential",)] = Path(diff).resolve()
+        for k, line in dsrc.lines.items():
+            src.lines[("differential", *k)] = line
+    return {**data, "differential": ddata}
 
 
 def _drop(src: Source, key: tuple[Any, ...]) -> None:

@@ -34,6 +34,7 @@ __all__ = [
     "HandlingGrid",
     "check_grid_step",
     "check_speeds",
+    "envelope_group",
     "gg_result_file",
     "ggv",
     "grid_group",
@@ -306,15 +307,16 @@ def _maps_from_group(grp: dict[str, results.Var], attrs: dict[str, Any],
 # ------------------------------------------------------------------------------------------
 # The GG result file layout (kind "gg"; also the envelope part of a QSS lap's file)
 # ------------------------------------------------------------------------------------------
-def gg_result_file(res: qgg.GGResult, *, config_yaml: str, config_file: str) -> results.ResultFile:
-    """The HDF5 layout of GG-V envelopes (kind ``gg``, docs/results.md): groups ``/``,
-    ``envelope`` and ``points`` of the qss-level result ``res``, with the car's resolved YAML
-    ``config_yaml`` and its file ``config_file``."""
-    speeds = res.speeds
+def envelope_group(res: qgg.GGResult) -> tuple[dict[str, results.Var], dict[str, Any]]:
+    """The group ``envelope`` of a result file and its attributes (docs/results.md): the
+    boundary points of the qss-level GG-V map ``res`` per speed (thesis Sec 5.2), their
+    converged flags and solver statistics, and the areas.  ``gg`` files
+    (:func:`gg_result_file`) and QSS ``lap`` files (:meth:`lsd_ocp.api.lap.QSSLap.to_result_file`)
+    store their map with it; it needs no per-point model outputs."""
     envs = res.envelopes
     V = results.Var
-    env_group = {
-        "speeds": V(speeds, "m/s", ("speeds",)),
+    group = {
+        "speeds": V(res.speeds, "m/s", ("speeds",)),
         "theta": V(
             np.array([e.theta for e in envs]),
             "rad" if res.meta.get("form") == "polar" else "m/s^2",
@@ -344,6 +346,27 @@ def gg_result_file(res: qgg.GGResult, *, config_yaml: str, config_file: str) -> 
         "solve_time": V(np.array([e.solve_time for e in envs]), "s", ("speeds", "point")),
         "status": V(np.array([e.status for e in envs], dtype=object), "1", ("speeds", "point")),
     }
+    attrs = {
+        "form": res.meta.get("form"),
+        "n_points": res.meta["points"],
+        "lambda_mu": res.meta["friction"],
+        "nlp_variables": res.meta["n_z"],
+        "nlp_constraints": res.meta["n_g"],
+        "method": res.meta["method"],
+        "wall_time": res.meta.get("wall_time", 0.0),
+        "n_failed": res.n_failed,
+    }
+    return group, attrs
+
+
+def gg_result_file(res: qgg.GGResult, *, config_yaml: str, config_file: str) -> results.ResultFile:
+    """The HDF5 layout of GG-V envelopes (kind ``gg``, docs/results.md): groups ``/``,
+    ``envelope`` (:func:`envelope_group`) and ``points`` of the qss-level result ``res``, with
+    the car's resolved YAML ``config_yaml`` and its file ``config_file``."""
+    speeds = res.speeds
+    envs = res.envelopes
+    V = results.Var
+    env_group, env_attrs = envelope_group(res)
     pts = {"speeds": V(speeds, "m/s", ("speeds",))}
     for name, unit in POINT_UNITS.items():
         if name in ("ax", "ay"):
@@ -361,16 +384,7 @@ def gg_result_file(res: qgg.GGResult, *, config_yaml: str, config_file: str) -> 
             "points": pts,
         },
         group_attrs={
-            "envelope": {
-                "form": res.meta.get("form"),
-                "n_points": res.meta["points"],
-                "lambda_mu": res.meta["friction"],
-                "nlp_variables": res.meta["n_z"],
-                "nlp_constraints": res.meta["n_g"],
-                "method": res.meta["method"],
-                "wall_time": res.meta.get("wall_time", 0.0),
-                "n_failed": res.n_failed,
-            },
+            "envelope": env_attrs,
             "points": {
                 "T_lock_convention": "T_lock = |T_left - T_right| (full "
                 "difference; thesis Ch. 3); Ch. 7 values are half",

@@ -29,7 +29,7 @@ from pydantic import BaseModel
 
 from lsd_ocp import results
 from lsd_ocp.api.car import Car
-from lsd_ocp.api.gg import GGResult
+from lsd_ocp.api.gg import GGResult, envelope_group
 from lsd_ocp.api.result import Result, register
 from lsd_ocp.api.track import Track
 from lsd_ocp.config._base import StrictModel
@@ -230,41 +230,6 @@ def outside_map_warning(U: np.ndarray, map_speeds: Any) -> str:
             "there: widen qss.speeds to cover them")
 
 
-def _envelope_part(ggv: qgg.GGResult) -> tuple[dict[str, results.Var], dict[str, Any]]:
-    """The ``envelope`` group of a GG-V map and its attributes (the layout of ``gg`` files,
-    docs/results.md, :func:`lsd_ocp.api.gg.gg_result_file`), as a lap file stores its map: a
-    loaded lap's map has no per-point outputs, so the ``points`` group is not built."""
-    V = results.Var
-    envs = ggv.envelopes
-    group = {
-        "speeds": V(ggv.speeds, "m/s", ("speeds",)),
-        "theta": V(np.array([e.theta for e in envs]),
-                   "rad" if ggv.meta.get("form") == "polar" else "m/s^2", ("speeds", "point")),
-        "ax": V(np.array([e.ax for e in envs]), "m/s^2", ("speeds", "point"),
-                "longitudinal acceleration on the envelope (ay >= 0 side)"),
-        "ay": V(np.array([e.ay for e in envs]), "m/s^2", ("speeds", "point"),
-                "lateral acceleration on the envelope (right-hand turn, SAE)"),
-        "converged": V(np.array([e.converged for e in envs]), "1", ("speeds", "point")),
-        "area": V(np.array([e.area for e in envs]), "m^2/s^4", ("speeds",),
-                  "area of the full (mirrored) envelope"),
-        "ax_centre": V(np.array([e.ax_c for e in envs]), "m/s^2", ("speeds",)),
-        "iterations": V(np.array([e.iterations for e in envs]), "1", ("speeds", "point")),
-        "solve_time": V(np.array([e.solve_time for e in envs]), "s", ("speeds", "point")),
-        "status": V(np.array([e.status for e in envs], dtype=object), "1", ("speeds", "point")),
-    }
-    attrs = {
-        "form": ggv.meta.get("form"),
-        "n_points": ggv.meta["points"],
-        "lambda_mu": ggv.meta["friction"],
-        "nlp_variables": ggv.meta["n_z"],
-        "nlp_constraints": ggv.meta["n_g"],
-        "method": ggv.meta["method"],
-        "wall_time": ggv.meta.get("wall_time", 0.0),
-        "n_failed": ggv.n_failed,
-    }
-    return group, attrs
-
-
 def _ggv_from_envelope(group: dict[str, results.Var], attrs: dict[str, Any], name: str,
                        diff: str) -> qgg.GGResult:
     """The GG-V map stored in a lap file's ``envelope`` group (boundary points only: a lap
@@ -381,7 +346,7 @@ class QSSLap(Result):
     def to_result_file(self) -> results.ResultFile:
         """The ``lap`` result file of ``lsd-ocp lap --method qss`` (groups ``lap`` and
         ``envelope``, docs/results.md)."""
-        env, env_attrs = _envelope_part(self.ggv.envelopes)
+        env, env_attrs = envelope_group(self.ggv.envelopes)
         return results.ResultFile(
             kind="lap",
             groups={"lap": self.arrays(), "envelope": env},

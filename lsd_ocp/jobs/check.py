@@ -132,7 +132,7 @@ def check_config(path: str | Path) -> tuple[str, list[Row]]:
                  else build_source_track(path, cfg, path.stem, prefix=(), src=src))
         rows.append(("derived.track_length", _fmt(float(track.length)), "m"))
         if kind == "track" and cfg.method == "transient":  # lap's check of its mesh step
-            from lsd_ocp.jobs.lap_transient import check_mesh_step
+            from lsd_ocp.api.lap import check_mesh_step
 
             check_mesh_step(path, track, cfg.transient)
     if kind == "manoeuvre":  # what `sim` refuses before its run: run length, path geometry

@@ -1,42 +1,13 @@
-"""Shared job steps: loading cars with their resolved YAML text and checking output paths
-against the files a run reads (:func:`check_outputs`)."""
+"""Shared job steps: checking output paths against the files a run reads
+(:func:`check_outputs`) and default output names (cars load with
+:meth:`lsd_ocp.api.car.Car.load`, ``diff=`` for ``--diff``)."""
 
 from __future__ import annotations
 
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-from lsd_ocp.config.loader import dump_resolved, load_data, validate
-
-
-@dataclass(frozen=True)
-class LoadedCar:
-    """A validated car config, the file it came from and its resolved YAML text."""
-
-    car: Any
-    path: Path
-    yaml_text: str
-
-
-def load_car(path: str | Path, diff: str | Path | None = None) -> LoadedCar:
-    """Load a car config; ``diff`` (a differential file) replaces its differential."""
-    from lsd_ocp.config.car import CarConfig
-
-    path = Path(path)
-    data, src = load_data(path)
-    if diff is not None:
-        ddata, _ = load_data(diff)
-        from lsd_ocp.config.loader import expect_kind
-
-        expect_kind(ddata, diff, "differential", "--diff")
-        if isinstance(data, dict):
-            data = {**data, "differential": ddata}
-            src.files[("differential",)] = Path(diff).resolve()
-    car = validate(data, CarConfig, src)
-    return LoadedCar(car=car, path=path, yaml_text=dump_resolved(data))
 
 
 def _data_files(data: Any) -> Iterable[Path]:

@@ -9,12 +9,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from lsd_ocp import results
 from lsd_ocp.api.car import Car
-from lsd_ocp.api.gg import GGResult, gg_result_file, ggv, plot_envelopes, save_figures
-from lsd_ocp.jobs.common import LoadedCar, check_outputs, default_output
-from lsd_ocp.qss import gg as qgg
-from lsd_ocp.qss.pipeline import gg_solver, ggv_map
+from lsd_ocp.api.gg import GGResult, ggv, plot_envelopes, save_figures
+from lsd_ocp.jobs.common import check_outputs, default_output
 
 
 @dataclass
@@ -31,42 +28,10 @@ class GGJob:
         return sum(r.n_failed for r in self.results)
 
 
-def load(path: str | Path, diff: str | Path | None = None) -> Car:
-    """The car of ``path``; ``diff`` (``--diff``, a differential file) replaces its
-    differential before the car is validated (errors name ``--diff``'s file as before)."""
-    if diff is None:
-        return Car.load(path)
-    from lsd_ocp.config.car import CarConfig
-    from lsd_ocp.config.loader import expect_kind, load_data, validate
-
-    data, src = load_data(path)
-    ddata, _ = load_data(diff)
-    expect_kind(ddata, diff, "differential", "--diff")
-    if isinstance(data, dict):
-        data = {**data, "differential": ddata}
-        src.files[("differential",)] = Path(diff).resolve()
-    return Car(validate(data, CarConfig, src), data, src, Path(path))
-
-
 def unique_names(cars: list[Car]) -> list[str]:
     """The cars' names, numbered (``name_<i>``) when two agree."""
     names = [c.name for c in cars]
     return names if len(set(names)) == len(names) else [f"{n}_{i}" for i, n in enumerate(names)]
-
-
-def compute(loaded: LoadedCar, speeds: list[float] | None = None, progress=None) -> qgg.GGResult:
-    """The qss-level GG-V map of a :class:`LoadedCar` (``meta["wall_time"]``: the envelopes'
-    solve, without building the solver); for callers that have not moved to the API."""
-    gg_solver(loaded.car)
-    t0 = time.perf_counter()
-    res = ggv_map(loaded.car, speeds=speeds, progress=progress)
-    res.meta["wall_time"] = time.perf_counter() - t0
-    return res
-
-
-def to_result_file(res: qgg.GGResult, loaded: LoadedCar) -> results.ResultFile:
-    """The HDF5 layout of a GG run (:func:`lsd_ocp.api.gg.gg_result_file`)."""
-    return gg_result_file(res, config_yaml=loaded.yaml_text, config_file=str(loaded.path))
 
 
 def run(
@@ -79,7 +44,7 @@ def run(
 ) -> GGJob:
     """Load every config, compute its GG-V map, write one HDF5 per car and the PNGs (all cars
     in one figure: ``<stem>.png`` and ``<stem>_diff.png``)."""
-    cars = [load(c, diff) for c in configs]
+    cars = [Car.load(c, diff=diff) for c in configs]
     names = unique_names(cars)
     base = Path(output) if output is not None else default_output(names[0], "_gg.h5", "car")
     per_car = [base if len(cars) == 1 else base.with_name(f"{base.stem}_{n}.h5") for n in names]

@@ -11,22 +11,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from lsd_ocp import results
-from lsd_ocp.api.gg import (
-    MAX_GRID_STEP,
-    MIN_GRID_STEP,
-    GGResult,
-    check_grid_step,
-    ggv,
-    handling_settings,
-)
+from lsd_ocp.api.car import Car
+from lsd_ocp.api.gg import GGResult, check_grid_step, ggv
 from lsd_ocp.api.phases import Phases, phases
 from lsd_ocp.errors import InputError
 from lsd_ocp.jobs.common import check_outputs, default_output
-from lsd_ocp.jobs.gg import load, unique_names
+from lsd_ocp.jobs.gg import unique_names
 from lsd_ocp.qss.handling import PhaseRow
 
-__all__ = ["MAX_GRID_STEP", "MIN_GRID_STEP", "GridJob", "PhasesJob", "check_grid_step",
-           "handling_settings", "pair_setups", "run_grid", "run_phases"]
+__all__ = ["GridJob", "PhasesJob", "pair_setups", "run_grid", "run_phases"]
 
 
 @dataclass
@@ -62,7 +55,7 @@ def run_grid(
     active-LSD PNGs where they apply.  Returns one :class:`GridJob` per car.
     """
     st = check_grid_step(step)
-    cars = [load(c, diff) for c in configs]
+    cars = [Car.load(c, diff=diff) for c in configs]
     names = unique_names(cars)
     base = Path(output) if output is not None else default_output(names[0], "_gg.h5", "car")
     check_outputs(base, [base.with_name(f"{base.stem}_{n}.h5") for n in names
@@ -140,7 +133,7 @@ def run_phases(
     if not configs:
         raise InputError("--phases: give at least one car config")
     setups = pair_setups(configs)
-    cars = [load(car, diff) for car, diff in setups]
+    cars = [Car.load(car, diff=diff) for car, diff in setups]
     names = [c.name for c in cars]
     stems = [Path(d if d is not None else c).stem for c, d in setups]
     if any(d is not None for _, d in setups):

@@ -16,10 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lsd_ocp.api.lap import check_mesh_step
 from lsd_ocp.errors import SolverError
 
-__all__ = ["TransientJob", "check_mesh_step", "run_transient"]
+__all__ = ["TransientJob", "run_transient"]
 
 _MODE_WORDS = ("open", "locked", "optimal")
 
