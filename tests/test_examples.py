@@ -138,3 +138,31 @@ def test_example_runs(script, tmp_path):
         assert len(data) > 1000 and data.startswith(PNG_SIGNATURE), png
     assert script.stem in CHECKS, f"{script.name}: add its physical check to CHECKS"
     CHECKS[script.stem](stdout, tmp_path)
+
+
+# --------------------------------------------------------------------------------------------
+# The Python blocks of the API reference and the README
+# --------------------------------------------------------------------------------------------
+_PYTHON_BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
+
+
+def python_blocks(text: str) -> list[str]:
+    """The ```python fenced blocks of a Markdown text, in order."""
+    return _PYTHON_BLOCK.findall(text)
+
+
+@pytest.mark.parametrize("doc", ["docs/api.md", "README.md"])
+def test_python_blocks_of_the_docs_run(doc, tmp_path, monkeypatch):
+    # each file's blocks run in order in one namespace, as a reader pastes them, in a
+    # directory holding configs/ and tracks/ (what they write stays there)
+    blocks = python_blocks((ROOT / doc).read_text())
+    assert blocks, doc
+    for name in ("configs", "tracks"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {"__name__": "__doc_blocks__"}
+    for i, code in enumerate(blocks):
+        try:
+            exec(compile(code, f"{doc} python block {i + 1}", "exec"), namespace)
+        except Exception as exc:
+            raise AssertionError(f"{doc}, python block {i + 1}:\n{code}") from exc
