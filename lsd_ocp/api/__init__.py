@@ -14,6 +14,7 @@ from lsd_ocp.api.fit import Fit, fit_passive
 from lsd_ocp.api.gg import GGResult, HandlingGrid, ggv, plot_envelopes
 from lsd_ocp.api.lap import Lap, QSSLap, min_time_lap, plot_laps, qss_lap
 from lsd_ocp.api.phases import Phases, phases
+from lsd_ocp.api.report import report, report_html
 from lsd_ocp.api.result import Result, load
 from lsd_ocp.api.sim import Simulation, simulate
 from lsd_ocp.api.sweep import SweepResult, sweep
@@ -23,5 +24,5 @@ from lsd_ocp.errors import ConfigError, InputError, LsdOcpError, SolverError
 __all__ = ["Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "HandlingGrid",
            "InputError", "Lap", "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation",
            "SolverError", "SweepResult", "Track", "diff_map", "fit_passive", "ggv", "load",
-           "min_time_lap", "phases", "plot_envelopes", "plot_laps", "qss_lap", "simulate",
-           "sweep"]
+           "min_time_lap", "phases", "plot_envelopes", "plot_laps", "qss_lap", "report",
+           "report_html", "simulate", "sweep"]
