@@ -638,6 +638,27 @@ def verify_failures(v: dict | None) -> list[str]:
     return failures(v)
 
 
+@main.command()
+@click.argument("results_files", metavar="RESULT.h5 [MORE.h5 ...]", nargs=-1, required=True,
+                type=InputFile())
+@click.option(
+    "-o",
+    "--output",
+    type=OutputPath((".html",)),
+    default=None,
+    help="HTML file to write (default: <first result>_report.html beside it).",
+)
+@_report_errors
+def report(results_files: tuple[Path, ...], output: Path | None) -> None:
+    """One self-contained, interactive HTML page of lap and GG results (no network needed)."""
+    from lsd_ocp.jobs.report import run_report
+
+    result = run_report(list(results_files), output=output)
+    click.echo(result.table)
+    for path in result.files:
+        click.echo(f"wrote {path} ({result.size / 1e6:.1f} MB, plotly inlined)")
+
+
 def sweep_metrics() -> list[tuple[str, str]]:
     """(``metric.type``, summary) of every metric a sweep file accepts, read off its schema."""
     import typing

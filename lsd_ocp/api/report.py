@@ -32,7 +32,7 @@ from lsd_ocp.api.lap import Lap, QSSLap
 from lsd_ocp.api.result import Result, load
 from lsd_ocp.errors import ConfigError, InputError
 
-__all__ = ["report", "report_html"]
+__all__ = ["ReportRun", "report", "report_html", "report_runs", "summary_rows"]
 
 #: The locked band of a transient lap's lock state, |omega_L - omega_R| [rad/s]
 #: (:data:`lsd_ocp.ocp.result.LOCK_THRESHOLD`).
@@ -63,8 +63,9 @@ _CONFIG = {"displaylogo": False, "responsive": True}
 
 
 @dataclass
-class _Run:
-    """One result of the report with its label, colour and the file it was read from."""
+class ReportRun:
+    """One result of the report with its label, colour and the file it was read from
+    (``""``: in memory); :func:`report_runs` makes them."""
 
     label: str
     result: Result
@@ -87,16 +88,26 @@ def _label(res: Result) -> str:
     return getattr(res, "name", res.kind)
 
 
-def _runs(items: Sequence[Result | str | Path]) -> list[_Run]:
-    """The results of ``items`` (paths are read with :func:`load`), each labelled (the file's
-    stem, or the track and mode), the labels made unique."""
-    if isinstance(items, str | Path | Result) or not items:
+def report_runs(items: Sequence[Result | str | Path]) -> list[ReportRun]:
+    """The runs of a report: the results of ``items`` (paths are read with :func:`load`, runs
+    are kept as they are), each labelled (the file's stem, or the track and mode), the labels
+    made unique, each with its colour.
+
+    Raises
+    ------
+    InputError
+        No items, a missing or unreadable file, or a result that is neither a lap nor a GG
+        map (one line naming the file).
+    """
+    if isinstance(items, str | Path | Result | ReportRun) or not items:
         raise InputError("report: expected a list of one or more lap or gg results (or their "
                          "files)")
-    runs: list[_Run] = []
+    runs: list[ReportRun] = []
     seen: dict[str, int] = {}
     for k, item in enumerate(items):
-        if isinstance(item, str | Path):
+        if isinstance(item, ReportRun):
+            res, source, label = item.result, item.source, item.label
+        elif isinstance(item, str | Path):
             res, source, label = load(item), str(item), Path(item).stem
         elif isinstance(item, Result):
             res, source, label = item, "", _label(item)
@@ -110,7 +121,7 @@ def _runs(items: Sequence[Result | str | Path]) -> list[_Run]:
         seen[label] = seen.get(label, 0) + 1
         if seen[label] > 1:
             label = f"{label} ({seen[label]})"
-        runs.append(_Run(label, res, source, _PALETTE[k % len(_PALETTE)]))
+        runs.append(ReportRun(label, res, source, _PALETTE[k % len(_PALETTE)]))
     return runs
 
 
@@ -149,7 +160,7 @@ def _line_xy(lap: QSSLap | Lap, ch: dict[str, np.ndarray], geometry: Any) -> tup
                                                                     geometry.y))
 
 
-def _maps(runs: list[_Run]) -> list[tuple[str, str, Any]]:
+def _maps(runs: list[ReportRun]) -> list[tuple[str, str, Any]]:
     """(label, colour, qss-level GG-V map) of the GG results and of the QSS laps' maps."""
     out = []
     for r in runs:
@@ -170,13 +181,13 @@ def _hover(ch: dict[str, np.ndarray]) -> tuple[np.ndarray, str]:
     return custom, "<br>".join(lines)
 
 
-def map_figures(runs: list[_Run]) -> list[Any]:
+def map_figures(runs: list[ReportRun]) -> list[Any]:
     """Per track: its edges and each lap's line, the points coloured by speed (one colour
     scale over the laps of the track), with the lap's channels on hover."""
     import plotly.graph_objects as go
 
     laps = [r for r in runs if r.is_lap]
-    tracks: dict[str, list[_Run]] = {}
+    tracks: dict[str, list[ReportRun]] = {}
     for r in laps:
         tracks.setdefault(r.result.name, []).append(r)
     figs = []
@@ -218,7 +229,7 @@ def map_figures(runs: list[_Run]) -> list[Any]:
     return figs
 
 
-def traces_figure(runs: list[_Run]) -> Any | None:
+def traces_figure(runs: list[ReportRun]) -> Any | None:
     """The channels against distance, one row each (shared distance axis: zoom one, zoom
     all), the laps overlaid in their colours."""
     import plotly.graph_objects as go
@@ -246,7 +257,7 @@ def traces_figure(runs: list[_Run]) -> Any | None:
     return fig
 
 
-def envelopes_figure(runs: list[_Run]) -> Any | None:
+def envelopes_figure(runs: list[ReportRun]) -> Any | None:
     """The GG-V envelopes (thesis Ch. 5) of the maps, one panel per speed (equal a_x, a_y
     scales), each closed by its mirror image (a_y < 0)."""
     import plotly.graph_objects as go
@@ -293,7 +304,7 @@ def envelopes_figure(runs: list[_Run]) -> Any | None:
     return fig
 
 
-def surface_figure(runs: list[_Run]) -> Any | None:
+def surface_figure(runs: list[ReportRun]) -> Any | None:
     """The GG-V surface (a_y, a_x, U) of each map with two speeds or more
     (:func:`lsd_ocp.plots.gg_surface_grid`)."""
     import plotly.graph_objects as go
@@ -324,7 +335,7 @@ def surface_figure(runs: list[_Run]) -> Any | None:
     return fig
 
 
-def diff_figures(runs: list[_Run]) -> list[Any]:
+def diff_figures(runs: list[ReportRun]) -> list[Any]:
     """The differential: T_lock (Eq 7.3) over each transient lap, its locked points marked,
     and omega_L - omega_R with the locked band; T_lock = |T_left - T_right| and N_diff along
     the envelopes of the GG results (Figs 5.22-5.23)."""
@@ -384,7 +395,12 @@ def diff_figures(runs: list[_Run]) -> list[Any]:
 # ------------------------------------------------------------------------------------------
 # The page
 # ------------------------------------------------------------------------------------------
-def _summary_rows(runs: list[_Run]) -> list[list[str]]:
+#: The columns of :func:`summary_rows` (the page's table of runs).
+SUMMARY = ["run", "kind", "track / car", "differential", "lap time [s]", "converged", "file"]
+
+
+def summary_rows(runs: list[ReportRun]) -> list[list[str]]:
+    """The table of runs of the page, one row of :data:`SUMMARY` per run (text)."""
     rows = []
     for r in runs:
         res = r.result
@@ -425,9 +441,11 @@ details { margin: 0.5em 0; } summary { cursor: pointer; font-weight: 600; }
 """
 
 
-def report_html(results: Sequence[Result | str | Path], *, title: str | None = None) -> str:
+def report_html(results: Sequence[ReportRun | Result | str | Path], *,
+                title: str | None = None) -> str:
     """The report page of ``results`` (see the module docstring) as one HTML text with
-    plotly's JavaScript inlined once; nothing is written.
+    plotly's JavaScript inlined once; nothing is written.  ``results``: results, their files
+    or the runs of :func:`report_runs`.
 
     Raises
     ------
@@ -440,7 +458,7 @@ def report_html(results: Sequence[Result | str | Path], *, title: str | None = N
 
     from lsd_ocp import __version__
 
-    runs = _runs(results)
+    runs = report_runs(results)
     title = title or "lsd-ocp report: " + ", ".join(r.label for r in runs)
     sections: list[str] = []
     counter = iter(range(1_000_000))
@@ -452,9 +470,8 @@ def report_html(results: Sequence[Result | str | Path], *, title: str | None = N
     def section(heading: str, body: str) -> None:
         sections.append(f"<section><h2>{html.escape(heading)}</h2>\n{body}\n</section>")
 
-    head = ["run", "kind", "track / car", "differential", "lap time [s]", "converged", "file"]
-    table = "<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"
-    for row in _summary_rows(runs):
+    table = "<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in SUMMARY) + "</tr>"
+    for row in summary_rows(runs):
         table += "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
     section("Runs", table + "</table>")
     maps = map_figures(runs)
@@ -498,7 +515,7 @@ def report_html(results: Sequence[Result | str | Path], *, title: str | None = N
         "(plotly inlined).</p>\n" + "\n".join(sections) + "\n</body>\n</html>\n")
 
 
-def report(results: Sequence[Result | str | Path], path: str | Path, *,
+def report(results: Sequence[ReportRun | Result | str | Path], path: str | Path, *,
            title: str | None = None) -> Path:
     """Write the self-contained HTML report of ``results`` to ``path`` (atomically, as every
     lsd-ocp file: :func:`lsd_ocp.results.write_text`); returns the path.
@@ -520,9 +537,10 @@ def report(results: Sequence[Result | str | Path], path: str | Path, *,
     """
     from lsd_ocp.results import check_output, write_text
 
+    items = [] if isinstance(results, str | Path | Result | ReportRun) else list(results)
+    files = [r.source if isinstance(r, ReportRun) else r for r in items]
     out = check_output(path, option="path", suffixes=(".html",),
-                       inputs=[p for p in results if isinstance(p, str | Path)]
-                       if not isinstance(results, str | Path) else [])
+                       inputs=[p for p in files if isinstance(p, str | Path) and p])
     page = report_html(results, title=title)
     write_text(out, page)
     return out
