@@ -253,7 +253,8 @@ def traces_figure(runs: list[ReportRun]) -> Any | None:
         fig.update_yaxes(title_text=t, row=i, col=1)
     fig.update_xaxes(title_text="distance s [m]", row=len(rows), col=1)
     fig.update_layout(height=190 * len(rows) + 120, hovermode="x unified",
-                      title="Channels against distance", legend={"orientation": "h", "y": 1.04})
+                      title="Channels against distance",
+                      legend={"orientation": "h", "yanchor": "bottom", "y": 1.005, "x": 0.0})
     return fig
 
 
