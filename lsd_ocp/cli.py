@@ -656,7 +656,7 @@ def report(results_files: tuple[Path, ...], output: Path | None) -> None:
     result = run_report(list(results_files), output=output)
     click.echo(result.table)
     for path in result.files:
-        click.echo(f"wrote {path} ({result.size / 1e6:.1f} MB, plotly inlined)")
+        click.echo(f"wrote {path}")
 
 
 def sweep_metrics() -> list[tuple[str, str]]:

@@ -102,6 +102,8 @@ STEPS = [
     Step("lsd-ocp gg configs/rwd_touring_car.yaml --diff configs/diffs/open.yaml "
          "--speeds 20,40,60"),
     Step("lsd-ocp lap tracks/brands_hatch.yaml --diff locked", output="QSS lap time"),
+    Step("lsd-ocp report results/brands_hatch_qss.h5 -o results/report.html",
+         output="wrote results/report.html"),
     Step("lsd-ocp gg configs/rwd_touring_car.yaml --speeds 20 --grid 0.2"),
     Step("lsd-ocp sim tracks/manoeuvres/skid_pan.yaml"),
     # the fit-passive --verify chain of issue 21, as real processes (stderr included)
@@ -115,6 +117,9 @@ STEPS = [
                "--friction 0.85 -o results/bend_qss.h5"),
     Step(None, "lsd-ocp lap tracks/tour_bend.yaml --method transient --diff locked "
                "-o results/bend_transient.h5", output="transient lap time"),
+    # report of several files (MORE.h5 of the usage line): QSS and transient laps, a GG map
+    Step(None, "lsd-ocp report results/bend_qss.h5 results/bend_transient.h5 results/active.h5 "
+               "-o results/bend_report.html", output="wrote results/bend_report.html"),
     Step(None, "lsd-ocp fit-passive results/active.h5 -o results/active_passive.yaml"),
     Step(None, "lsd-ocp sweep configs/sweeps/small_example.yaml --workers 2 --retry-failed",
          subprocess=True, output="(0 run now, 6 from the file)"),

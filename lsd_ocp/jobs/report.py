@@ -28,13 +28,10 @@ class ReportJob:
         The runs of the page (label, kind, lap time, converged), for the terminal.
     files : list of Path
         The HTML file written.
-    size : int
-        Its size [bytes].
     """
 
     table: str
     files: list[Path]
-    size: int
 
 
 def default_output(first: str | Path) -> Path:
@@ -71,6 +68,5 @@ def run_report(paths: list[str | Path], *, output: str | Path | None = None,
     check_outputs(out, inputs=paths, suffixes=(".html",))
     runs = report_runs([Path(p) for p in paths])
     page = report_html(runs, title=title)
-    written = write_text(out, page)
-    return ReportJob(table=_table(summary_rows(runs)), files=[out],
-                     size=Path(written).stat().st_size)
+    write_text(out, page)
+    return ReportJob(table=_table(summary_rows(runs)), files=[out])
