@@ -293,13 +293,15 @@ def bad_files(runs):
     (["bend_qss.h5", "vcp_map.h5"], ["vcp_map.h5", "expected a lap"]),
     (["bend_qss.h5", "missing.h5"], ["missing.h5: file not found"]),
     (["bend_qss.h5", "-o", "out.h5"], ["-o/--output", "expected a file name ending in .html"]),
+    (["bend_qss.h5", "-o", "alias.html"], ["-o/--output", "alias.html is an input of this run"]),
     ([], ["Missing argument"]),
 ], ids=["missing", "not-a-result", "not-a-lap", "yaml", "good-then-not-a-lap",
-        "good-then-missing", "h5-output", "no-file"])
+        "good-then-missing", "h5-output", "output-is-an-input", "no-file"])
 def test_bad_input_is_one_line_and_writes_nothing(bad_files, runs, tmp_path, args, needles):
     for name in ("bend_qss.h5", "plain.h5", "vcp_map.h5"):
         shutil.copy(bad_files / name, tmp_path / name)
     shutil.copy(BEND, tmp_path / "bend_90.yaml")
+    (tmp_path / "alias.html").symlink_to("bend_qss.h5")
     before = tree_hashes(tmp_path)
     out = [] if "-o" in args or not args else ["-o", "out.html"]
     one_error(_cli(["report", *args, *out], tmp_path), *needles)
