@@ -203,6 +203,7 @@ def roots(tmp: Path) -> dict[str, dict[str, Any]]:
         "vehicle": {"tyre": slick, "differential": open_diff},
         "source": str(TRACKS / "sources" / "bend_90.yaml"),
         **{k: lap[k] for k in ("method", "friction", "qss", "transient")},
+        "sectors": [40.0, 80.0],  # seed: the shipped bend has none
     }
     for name in ("skid_pan", "qss_replay"):
         m = _dump(TRACKS / "manoeuvres" / f"{name}.yaml", Manoeuvre)
