@@ -8,7 +8,8 @@ The package is organised as
 * :mod:`lsd_ocp.qss`, :mod:`lsd_ocp.ocp` -- the problems: QSS envelopes and laps, and the
   transient minimum-time OCP;
 * :mod:`lsd_ocp.api`     -- the study API (cars, tracks, ``ggv``, ``qss_lap``, ``min_time_lap``,
-  ``fit_passive``, ``simulate``, ``sweep``, ``load``), re-exported here;
+  ``fit_passive``, ``simulate``, ``sweep``, ``compare``, ``export_csv``, ``load``), re-exported
+  here;
 * :mod:`lsd_ocp.cli`     -- the ``lsd-ocp`` command line (parse, call, report).
 
 The layers and where each cache lives are in ``docs/architecture.md``; the API in
@@ -30,10 +31,11 @@ if hasattr(_ca.GlobalOptions, "setNumpyMode"):
     _ca.GlobalOptions.setNumpyMode(-1)
 
 #: The names of :mod:`lsd_ocp.api` re-exported here (imported on first use).
-_API = ("Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "HandlingGrid", "InputError",
-        "Lap", "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation", "SolverError",
-        "SweepResult", "Track", "diff_map", "fit_passive", "ggv", "load", "min_time_lap",
-        "phases", "plot_envelopes", "plot_laps", "qss_lap", "simulate", "sweep")
+_API = ("Car", "Comparison", "ConfigError", "DiffMapResult", "Fit", "GGResult", "HandlingGrid",
+        "InputError", "Lap", "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation",
+        "SolverError", "SweepResult", "Track", "compare", "diff_map", "export_csv",
+        "export_raceline", "fit_passive", "ggv", "lap_channels", "load", "min_time_lap",
+        "phases", "plot_envelopes", "plot_laps", "qss_lap", "raceline", "simulate", "sweep")
 
 __all__ = ["__version__", "clear_cache", *_API]
 

@@ -1,5 +1,5 @@
 """The study API of lsd-ocp: cars, tracks, GG-V maps, laps, fits, simulations and sweeps in
-memory, with result objects that plot themselves and round-trip through HDF5.
+memory, runs compared and laps exported, with result objects that plot themselves and round-trip through HDF5.
 
 The CLI is one shell over this package (``lsd_ocp.jobs`` load, call it and write); everything
 here is also exported from :mod:`lsd_ocp` itself.  Importing this package registers every
@@ -9,7 +9,9 @@ result kind with :func:`load`.  See ``docs/api.md``.
 from __future__ import annotations
 
 from lsd_ocp.api.car import Car
+from lsd_ocp.api.compare import Comparison, compare
 from lsd_ocp.api.diffmap import DiffMapResult, diff_map
+from lsd_ocp.api.export import export_csv, export_raceline, lap_channels, raceline
 from lsd_ocp.api.fit import Fit, fit_passive
 from lsd_ocp.api.gg import GGResult, HandlingGrid, ggv, plot_envelopes
 from lsd_ocp.api.lap import Lap, QSSLap, min_time_lap, plot_laps, qss_lap
@@ -20,8 +22,9 @@ from lsd_ocp.api.sweep import SweepResult, sweep
 from lsd_ocp.api.track import Track
 from lsd_ocp.errors import ConfigError, InputError, LsdOcpError, SolverError
 
-__all__ = ["Car", "ConfigError", "DiffMapResult", "Fit", "GGResult", "HandlingGrid",
-           "InputError", "Lap", "LsdOcpError", "Phases", "QSSLap", "Result", "Simulation",
-           "SolverError", "SweepResult", "Track", "diff_map", "fit_passive", "ggv", "load",
-           "min_time_lap", "phases", "plot_envelopes", "plot_laps", "qss_lap", "simulate",
-           "sweep"]
+__all__ = ["Car", "Comparison", "ConfigError", "DiffMapResult", "Fit", "GGResult",
+           "HandlingGrid", "InputError", "Lap", "LsdOcpError", "Phases", "QSSLap", "Result",
+           "Simulation", "SolverError", "SweepResult", "Track", "compare", "diff_map",
+           "export_csv", "export_raceline", "fit_passive", "ggv", "lap_channels", "load",
+           "min_time_lap", "phases", "plot_envelopes", "plot_laps", "qss_lap", "raceline",
+           "simulate", "sweep"]
