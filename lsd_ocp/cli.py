@@ -718,5 +718,87 @@ def sweep(
         )
 
 
+
+# --------------------------------------------------------------------------------------------
+# compare and export (issue 19): runs side by side, laps out to other tools
+# --------------------------------------------------------------------------------------------
+def _sector_list(value: str | None) -> list[float] | None:
+    """``--sectors S1,S2,...`` as numbers (the API checks that they are increasing and inside
+    the lap; an empty list is its error too)."""
+    if value is None:
+        return None
+    parts = [p.strip() for p in value.split(",") if p.strip()]
+    try:
+        return [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"--sectors: expected sector boundaries in metres, S1,S2,..., got "
+                         f"{value!r}") from None
+
+
+@main.command()
+@click.argument("runs", nargs=-1, required=True, type=InputFile(), metavar="A.h5 [B.h5 ...]")
+@click.option(
+    "--sectors",
+    default=None,
+    metavar="S1,S2,...",
+    help="Sector boundaries in metres along the centreline (default: the track file's "
+    "sectors:, else thirds of the lap).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=OutputPath(()),
+    default=None,
+    metavar="OUT",
+    help="Stem of the PNGs, OUT_delta.png, OUT_speed.png, ... (default: "
+    "results/<A>_vs_<B>_compare).",
+)
+@_report_errors
+def compare(runs: tuple[Path, ...], sectors: str | None, output: Path | None) -> None:
+    """Compare lap results (QSS or transient, on one track) or GG-V maps: table and PNGs."""
+    from lsd_ocp.jobs.compare import run_compare
+
+    result = run_compare(list(runs), output=output, sectors=_sector_list(sectors))
+    click.echo(result.table)
+    for path in result.files:
+        click.echo(f"wrote {path}")
+
+
+@main.command()
+@click.argument("result_file", metavar="RESULT.h5", type=InputFile())
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["csv", "raceline"]),
+    required=True,
+    help="csv: the channels with a units row; raceline: the TUMFTM raceline CSV "
+    "(s, x, y, psi, kappa, vx, ax).",
+)
+@click.option(
+    "-o",
+    "--output",
+    type=OutputPath((".csv",)),
+    default=None,
+    help="CSV file (default: beside RESULT.h5, <stem>.csv or <stem>_raceline.csv).",
+)
+@click.option(
+    "--step",
+    type=FiniteFloat(1e-3, 1e6, "m"),
+    default=None,
+    metavar="M",
+    help="csv only: one row every M metres of distance (default: the lap's own samples).",
+)
+@_report_errors
+def export(result_file: Path, fmt: str, output: Path | None, step: float | None) -> None:
+    """Export a lap result (QSS or transient) as CSV channels or a TUMFTM raceline."""
+    from lsd_ocp.jobs.export import run_export
+
+    result = run_export(result_file, fmt, output=output, step=step)
+    lap = result.lap
+    click.echo(f"{lap.name}: {fmt} of the {result.method} lap ({lap.lap_time:.3f} s), "
+               f"{result.rows} rows")
+    click.echo(f"wrote {result.file}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()
