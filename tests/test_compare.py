@@ -119,6 +119,14 @@ def test_sector_times_sum_to_the_lap_times(transient, bend_qss):
         [first, np.interp(150.0, bend_qss.s, t) - first, t[-1] - np.interp(150.0, bend_qss.s, t)])
 
 
+def test_a_closed_lap_is_timed_to_its_end(brands):
+    # a closed QSS lap stores no repeated last point; the comparison closes it at s = L
+    c = compare([brands])
+    assert c.s[-1] == pytest.approx(brands.track.length) and c.s[-1] > brands.s[-1]
+    assert c.sector_times().sum() == pytest.approx(brands.lap_time, abs=1e-9)
+    assert c.reference.channels["time"][-1] == pytest.approx(brands.lap_time, abs=1e-12)
+
+
 def test_the_track_files_sectors_are_used(tmp_path, bend_qss):
     track = yaml.safe_load(BEND.read_text())
     track.update(name="bend_sectors", vehicle=str(CONFIGS / "rwd_touring_car.yaml"),

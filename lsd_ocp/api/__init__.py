@@ -1,5 +1,6 @@
 """The study API of lsd-ocp: cars, tracks, GG-V maps, laps, fits, simulations and sweeps in
-memory, runs compared and laps exported, with result objects that plot themselves and round-trip through HDF5.
+memory, runs compared and laps exported, with result objects that plot themselves and
+round-trip through HDF5.
 
 The CLI is one shell over this package (``lsd_ocp.jobs`` load, call it and write); everything
 here is also exported from :mod:`lsd_ocp` itself.  Importing this package registers every

@@ -85,17 +85,26 @@ def as_lap(result: QSSLap | Lap | str | Path, what: str = "export") -> QSSLap | 
 
 def lap_channels(result: QSSLap | Lap | str | Path) -> dict[str, Channel]:
     """The channels of a lap by export name (:data:`CSV_CHANNELS`, in that order) at the
-    result's own samples (rows in time order).  A QSS lap has no steer, wheel, differential
-    or power channels: they are left out (not filled)."""
+    result's own samples (rows in time order; a closed QSS lap gets its closing point, the
+    first one again at ``s = length``, ``t = lap_time``).  A QSS lap has no steer, wheel,
+    differential or power channels: they are left out (not filled)."""
     lap = as_lap(result)
     out: dict[str, Channel] = {}
     if isinstance(lap, QSSLap):
         s = np.asarray(lap.s, dtype=float)
         own = {"t": lap.t, "s": s, "speed": lap.U, "ax": lap.ax, "ay": lap.ay}
+        L = float(lap.track.geometry.length)
+        if lap.closed and s[-1] < L - 1e-9 * max(1.0, L):
+            # a closed QSS lap stores one point per sample and times the closing segment in
+            # its lap time: close the lap (s = L, t = lap time, the first point's values)
+            s = np.r_[s, L]
+            own = {"t": np.r_[lap.t, lap.lap_time], "s": s,
+                   **{k: np.r_[v, v[0]] for k, v in own.items() if k not in ("t", "s")}}
         units = {"t": "s", "s": "m", "speed": "m/s", "ax": "m/s^2", "ay": "m/s^2",
                  "x": "m", "y": "m"}
         if hasattr(lap, "x") and hasattr(lap, "y"):  # a lap that keeps its own line
-            own["x"], own["y"] = lap.x, lap.y
+            x, y = np.asarray(lap.x, dtype=float), np.asarray(lap.y, dtype=float)
+            own["x"], own["y"] = (np.r_[x, x[0]], np.r_[y, y[0]]) if x.size < s.size else (x, y)
         else:
             own["x"], own["y"] = lap.track.geometry.to_xy(s)
         for name, (key, desc) in CSV_CHANNELS.items():
@@ -185,7 +194,8 @@ def export_csv(result: QSSLap | Lap | str | Path, path: str | Path | None = None
 
 def _wrap(a: np.ndarray) -> np.ndarray:
     """Angles into [-pi, pi) (TUMFTM's normalize_psi interval)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+    w = (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    return np.where(w >= np.pi, w - 2.0 * np.pi, w)  # the modulo may round up to +pi
 
 
 def _heading_curvature(x: np.ndarray, y: np.ndarray, closed: bool
