@@ -102,6 +102,19 @@ STEPS = [
     Step("lsd-ocp gg configs/rwd_touring_car.yaml --diff configs/diffs/open.yaml "
          "--speeds 20,40,60"),
     Step("lsd-ocp lap tracks/brands_hatch.yaml --diff locked", output="QSS lap time"),
+    Step("lsd-ocp lap tracks/brands_hatch.yaml --diff open -o results/brands_open.h5",
+         output="QSS lap time"),
+    Step("lsd-ocp compare results/brands_hatch_qss.h5 results/brands_open.h5",
+         output="deltas against run 1"),
+    Step("lsd-ocp export results/brands_hatch_qss.h5 --format csv",
+         output="wrote results/brands_hatch_qss.csv"),
+    # docs/compare.md (on the README's two Brands Hatch laps)
+    Step("lsd-ocp compare results/brands_hatch_qss.h5 results/brands_open.h5 --sectors "
+         "1200,2600 -o results/brands", output="sector boundaries at 1200, 2600 m"),
+    Step("lsd-ocp export results/brands_hatch_qss.h5 --format raceline",
+         output="wrote results/brands_hatch_qss_raceline.csv"),
+    Step("lsd-ocp export results/brands_hatch_qss.h5 --format csv --step 5 -o "
+         "results/brands_5m.csv", output="wrote results/brands_5m.csv"),
     Step("lsd-ocp gg configs/rwd_touring_car.yaml --speeds 20 --grid 0.2"),
     Step("lsd-ocp sim tracks/manoeuvres/skid_pan.yaml"),
     # the fit-passive --verify chain of issue 21, as real processes (stderr included)
@@ -109,12 +122,19 @@ STEPS = [
          "-o results/active.h5", subprocess=True),
     Step("lsd-ocp fit-passive results/active.h5 --verify", subprocess=True,
          output="verify (source job re-run"),
+    Step(None, "lsd-ocp compare results/rwd_touring_car_gg.h5 results/active.h5 -o "
+               "results/gg_vs_active", output="compare GG-V maps, 2 map(s)"),
     Step("lsd-ocp sweep configs/sweeps/small_example.yaml --workers 2", subprocess=True),
     # the options of the usage patterns that no example shows
     Step(None, "lsd-ocp lap tracks/bend_90.yaml --method qss --diff configs/diffs/open.yaml "
                "--friction 0.85 -o results/bend_qss.h5"),
     Step(None, "lsd-ocp lap tracks/tour_bend.yaml --method transient --diff locked "
                "-o results/bend_transient.h5", output="transient lap time"),
+    # a transient and a QSS lap of the bend (two track files, one track) side by side
+    Step(None, "lsd-ocp compare results/bend_transient.h5 results/bend_qss.h5 -o results/bend",
+         output="2 run(s)"),
+    Step(None, "lsd-ocp export results/bend_transient.h5 --format raceline -o "
+               "results/bend_raceline.csv", output="wrote results/bend_raceline.csv"),
     Step(None, "lsd-ocp fit-passive results/active.h5 -o results/active_passive.yaml"),
     Step(None, "lsd-ocp sweep configs/sweeps/small_example.yaml --workers 2 --retry-failed",
          subprocess=True, output="(0 run now, 6 from the file)"),
