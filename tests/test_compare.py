@@ -142,6 +142,33 @@ def test_the_track_files_sectors_are_used(tmp_path, bend_qss):
     assert compare([back]).sectors.tolist() == [90.0, 160.0]
 
 
+def _bend_with_sectors(d, sectors):
+    track = yaml.safe_load(BEND.read_text())
+    track.update(name="bend_bad", vehicle=str(CONFIGS / "rwd_touring_car.yaml"),
+                 source=str(ROOT / "tracks" / "sources" / "bend_90.yaml"), sectors=sectors)
+    path = d / "bend_bad.yaml"
+    path.write_text(yaml.safe_dump(track))
+    return path
+
+
+def test_a_track_files_empty_sector_list_is_one_line(tmp_path):
+    path = _bend_with_sectors(tmp_path, [])
+    before = tree_hashes(tmp_path)
+    one_error(_cli(["lap", path, "-o", tmp_path / "x.h5"], tmp_path), "sectors", "empty list")
+    assert tree_hashes(tmp_path) == before
+
+
+def test_a_track_files_sectors_outside_the_lap_are_refused_by_compare(tmp_path):
+    from lsd_ocp.errors import ConfigError
+
+    lap = qss_lap(_bend_with_sectors(tmp_path, [100.0, 5000.0]))
+    with pytest.raises(ConfigError, match="sectors: expected sector boundaries inside the lap"):
+        compare([lap])
+    f = lap.to_hdf5(tmp_path / "bad_sectors.h5")
+    one_error(_cli(["compare", f, "-o", tmp_path / "c"], tmp_path), "sectors", "5000")
+    assert not list(tmp_path.glob("c_*.png"))
+
+
 def test_runs_on_different_tracks_are_refused(bend_qss, brands, tmp_path):
     with pytest.raises(InputError, match="same track") as exc:
         compare([bend_qss, brands])
