@@ -112,6 +112,9 @@ def test_sector_times_sum_to_the_lap_times(transient, bend_qss):
     assert st.shape == (3, 3)
     assert np.allclose(st.sum(axis=1), c.lap_times, rtol=0, atol=1e-9)
     assert np.all(st > 0)
+    # each run's sector times come from its own samples, not the (3 m) reference grid
+    own = np.diff(np.interp([0.0, L / 3, 2 * L / 3, L], bend_qss.s, bend_qss.t))
+    assert np.allclose(st[2], own, rtol=0, atol=1e-12)
     given = compare([bend_qss], sectors=[100.0, 150.0])
     t = bend_qss.t
     first = np.interp(100.0, bend_qss.s, t)

@@ -61,6 +61,9 @@ class Run:
     result: Any
     method: str
     channels: dict[str, np.ndarray] = field(default_factory=dict)
+    #: The run's own distance and time samples [m], [s] (sector times are read off these).
+    own: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros(0),
+                                                                        np.zeros(0)))
 
     @property
     def lap_time(self) -> float:
@@ -222,12 +225,11 @@ class Comparison:
 
     def sector_times(self) -> np.ndarray:
         """Sector times [s], runs x sectors: the time between consecutive boundaries (the
-        start, :attr:`sectors`, the end), read off each run's time at those distances; each
-        row sums to the run's time over the distance grid (its lap time)."""
+        start, :attr:`sectors`, the end), read off each run's own time samples at those
+        distances (not the reference's grid); each row sums to the run's lap time."""
         self._laps_only("sector_times")
         edges = np.r_[self.s[0], self.sectors, self.s[-1]]
-        return np.array([np.diff(np.interp(edges, self.s, r.channels["time"]))
-                         for r in self.runs])
+        return np.array([np.diff(np.interp(edges, *r.own)) for r in self.runs])
 
     def _laps_only(self, what: str) -> None:
         if self.kind != "lap":
@@ -496,6 +498,8 @@ def compare(results: list[Any], *, sectors: Any = None) -> Comparison:
         same_track(tracks[0], tracks[k], labels[0], labels[k])
     chans = [lap_channels(lp) for lp in laps]
     s_ref = np.asarray(chans[0]["distance"].data, dtype=float)
-    runs = [Run(lab, lp, _method(lp), _align(ch, s_ref))
+    runs = [Run(lab, lp, _method(lp), _align(ch, s_ref),
+                (np.asarray(ch["distance"].data, dtype=float),
+                 np.asarray(ch["time"].data, dtype=float)))
             for lp, lab, ch in zip(laps, labels, chans, strict=True)]
     return Comparison("lap", runs, s_ref, _sectors(sectors, tracks[0]), tracks[0])
