@@ -153,7 +153,15 @@ OUTPUT_COMMANDS = [(n, c) for n, c in sorted(main.commands.items())
                    if any(p.name == "output" for p in c.params)]
 
 
+def _suffix(cmd: click.Command) -> str:
+    """The first suffix the command's ``-o`` takes; "" for a stem (``compare``'s PNG prefix)."""
+    suffixes = next(p for p in cmd.params if p.name == "output").type.suffixes
+    return suffixes[0] if suffixes else ""
+
+
 def _bad_outputs(suffix: str) -> list[str]:
+    if not suffix:  # a stem: every name is allowed, so only the unwritable places
+        return ["", "  ", "adir", "/proc/x", "/sys/x", "afile/x", "afile/deeper/x", "x/"]
     other = ".png" if suffix == ".h5" else ".h5"
     return ["", "  ", "adir", f"adir{suffix}", f"/proc/x{suffix}", f"/sys/x{suffix}",
             f"afile/x{suffix}", f"afile/deeper/x{suffix}", f"x{other}", "x", f"x{suffix}/"]
@@ -162,12 +170,13 @@ def _bad_outputs(suffix: str) -> list[str]:
 @pytest.mark.parametrize(
     ("cname", "value"),
     [pytest.param(n, v, id=f"{n}-{v!r}") for n, c in OUTPUT_COMMANDS
-     for v in _bad_outputs(next(p for p in c.params if p.name == "output").type.suffixes[0])],
+     for v in _bad_outputs(_suffix(c))],
 )
 def test_bad_output_path_exits_2_before_any_work(cname, value, tmp_path):
-    suffix = next(p for p in main.commands[cname].params if p.name == "output").type.suffixes[0]
+    suffix = _suffix(main.commands[cname])
     (tmp_path / "adir").mkdir()
-    (tmp_path / f"adir{suffix}").mkdir()
+    if suffix:
+        (tmp_path / f"adir{suffix}").mkdir()
     (tmp_path / "afile").write_text("a regular file\n")
     before = _snapshot(tmp_path)
     cmd = main.commands[cname]
