@@ -133,6 +133,7 @@ def test_verify_reruns_with_the_source_transient_settings(bend, tmp_path, monkey
     # the re-runs use the source's stored settings (mesh, scheme, limits, IPOPT), friction and
     # car (only the passive run's differential is the fitted one); only the warm start is set
     # to the locked axle (a start point, not a different NLP)
+    import lsd_ocp.ocp.sensitivity as sensitivity
     import lsd_ocp.ocp.strategy as strategy
     from lsd_ocp.config.lap import LapConfig
 
@@ -145,9 +146,10 @@ def test_verify_reruns_with_the_source_transient_settings(bend, tmp_path, monkey
         calls.append((mode, car, friction, settings, track))
         result = SimpleNamespace(lap_time=7.0, converged=True, ipopt_status="Solve_Succeeded",
                                  iterations=1, solve_time=0.0)
-        return strategy.StrategyOutcome(result, None, 0.0)
+        return strategy.StrategyOutcome(result, None, 0.0), None  # (outcome, KKT point)
 
-    monkeypatch.setattr(strategy, "solve_lap", fake)
+    # min_time_lap's strategy call (solve_lap plus the KKT point for the sensitivities)
+    monkeypatch.setattr(sensitivity, "solve_lap_kkt", fake)
     job = run_fit(bend.src, output_yaml=tmp_path / "fit.yaml", verify=True)
     assert [c[0] for c in calls] == ["locked", "passive", "open"]
     fitted = load_diff(tmp_path / "fit.yaml")
