@@ -504,6 +504,14 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
     help="Road friction scale (λμ, Sec 7.3.1), e.g. 0.85.",
 )
 @click.option(
+    "--line",
+    type=click.Choice(["centreline", "min_curvature"]),
+    default=None,
+    help="QSS only: the line driven, the centreline or the minimum-curvature line "
+    "(docs/tracks.md). Default: the track file's qss.line, else min_curvature on a closed "
+    "circuit and centreline on an open track.",
+)
+@click.option(
     "-o",
     "--output",
     type=OutputPath(),
@@ -524,7 +532,7 @@ def sim(manoeuvre: Path, output: Path | None) -> None:
 @_report_errors
 def lap(
     track: Path, method: str | None, diff: str | None, friction: float | None,
-    output: Path | None, sensitivities: str | None = None,
+    output: Path | None, sensitivities: str | None = None, line: str | None = None,
 ) -> None:
     """Lap time of the car named in the TRACK file."""
     from lsd_ocp.jobs import lap as job
@@ -541,6 +549,9 @@ def lap(
     from lsd_ocp.config.track_file import track_method
 
     method = method or track_method(track)
+    if line is not None and method != "qss":
+        raise InputError("--line needs --method qss (the transient OCP optimises its own "
+                         "line)")
     sens: bool | list[str] | None = None
     if sensitivities is not None:
         if method != "transient":
@@ -576,12 +587,15 @@ def lap(
         for path in result.files:
             click.echo(f"wrote {path}")
         return
+    from lsd_ocp.plots import line_label
+
     result = job.run_qss(
-        track, diff=diff, friction=friction, output=output, progress_factory=_progress_factory
+        track, diff=diff, friction=friction, line=line, output=output,
+        progress_factory=_progress_factory,
     )
     lp = result.lap
     click.echo(
-        f"{result.name}: QSS lap time {lp.lap_time:.3f} s over {lp.s[-1]:.0f} m "
+        f"{result.name}: QSS lap time {lp.lap_time:.3f} s on {line_label(lp.line)} "
         f"({'closed' if lp.closed else 'open'}), speed {lp.U.min():.1f}-{lp.U.max():.1f}"
         " m/s"
     )
@@ -589,8 +603,8 @@ def lap(
         f"  GG-V map {lp.map_wall_time:.2f} s ({len(lp.ggv.speeds)} speeds), "
         f"speed profile {lp.lap_wall_time:.3f} s"
     )
-    for line in lp.warnings:
-        click.echo(f"warning: {line}", err=True)
+    for warning in lp.warnings:
+        click.echo(f"warning: {warning}", err=True)
     for path in result.files:
         click.echo(f"wrote {path}")
     if not lp.converged:

@@ -171,8 +171,9 @@ def _pressure(res) -> np.ndarray:
 
 def make_qss_speed_figure(lap, title: str = ""):
     """The QSS lap (thesis Sec 5.3): speed with the cornering limit, and the tangential and
-    lateral accelerations, against distance.  ``lap`` has ``s``, ``U``, ``U_limit``, ``ax``,
-    ``ay`` and ``lap_time`` (:class:`lsd_ocp.qss.lap.QSSLap` or the API's QSS lap)."""
+    lateral accelerations, against the distance along the centreline.  ``lap`` has ``s``,
+    ``U``, ``U_limit``, ``ax``, ``ay`` and ``lap_time`` (:class:`lsd_ocp.qss.lap.QSSLap` or the
+    API's QSS lap, whose ``line`` names the line driven)."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     a1.plot(lap.s, lap.U, label="U")
     a1.plot(lap.s, np.minimum(lap.U_limit, lap.U.max() * 1.2), ":", lw=0.8, label="cornering limit")
@@ -181,24 +182,43 @@ def make_qss_speed_figure(lap, title: str = ""):
     a2.plot(lap.s, lap.ax, label="a_x")
     a2.plot(lap.s, lap.ay, label="a_y")
     a2.set_ylabel("acceleration [m/s²]")
-    a2.set_xlabel("distance s [m]")
+    a2.set_xlabel("distance along the centreline s [m]")
     a2.legend(fontsize=8)
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
-    fig.suptitle(f"{title} QSS lap: {lap.lap_time:.3f} s")
+    fig.suptitle(f"{title} QSS lap{_on_line(lap)}: {lap.lap_time:.3f} s")
     return fig
 
 
+def line_label(line: str) -> str:
+    """Words for the line a QSS lap drives: ``the centreline``, ``the min-curvature line``."""
+    return "the centreline" if line == "centreline" else f"the {line.replace('_', '-')} line"
+
+
+def _on_line(lap) -> str:
+    line = getattr(lap, "line", None)
+    return f" on {line_label(line)}" if line else ""
+
+
 def make_qss_map_figure(lap, track, title: str = ""):
-    """The track map coloured by the QSS lap's speed (``track``: the
-    :class:`lsd_ocp.track.Track` geometry the lap was driven on)."""
+    """The track map (edges and centreline, ``track``: the :class:`lsd_ocp.track.Track`
+    geometry the lap was driven on) with the line driven coloured by the QSS lap's speed (the
+    lap's ``x``, ``y`` when it has them, else the centreline at its ``s``)."""
     fig, ax = plt.subplots(figsize=(7, 7))
-    x = np.interp(lap.s, track.s, track.x)
-    y = np.interp(lap.s, track.s, track.y)
-    sc = ax.scatter(x, y, c=lap.U, s=3, cmap="viridis")
+    xl, yl, xr, yr = track.edges()
+    for ex, ey in ((xl, yl), (xr, yr)):
+        ax.plot(ex, ey, "-", color="0.55", lw=0.6)
+    ax.plot(track.x, track.y, "--", color="0.7", lw=0.5)
+    if getattr(lap, "x", None) is not None and getattr(lap, "y", None) is not None:
+        x, y = np.asarray(lap.x), np.asarray(lap.y)
+    else:
+        x = np.interp(lap.s, track.s, track.x)
+        y = np.interp(lap.s, track.s, track.y)
+    sc = ax.scatter(x, y, c=lap.U, s=3, cmap="viridis", zorder=3)
     fig.colorbar(sc, ax=ax, label="speed [m/s]")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{title} speed along the line")
+    on = _on_line(lap).removeprefix(" on")
+    ax.set_title(f"{title} speed along{on or ' the line'}")
     return fig

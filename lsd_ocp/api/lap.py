@@ -52,13 +52,22 @@ DIFF_MODES = ("car", "open", "locked", "optimal", "passive")
 
 #: The arrays of a QSS lap: name -> (units, description) (HDF5 group ``lap``).
 _QSS_ARRAYS = {
-    "s": ("m", ""),
+    "s": ("m", "distance along the centreline (the axis of every array)"),
     "t": ("s", ""),
     "U": ("m/s", ""),
     "ax": ("m/s^2", ""),
     "ay": ("m/s^2", ""),
-    "kappa": ("1/m", ""),
+    "kappa": ("1/m", "curvature of the line driven"),
     "U_limit": ("m/s", "cornering speed limit"),
+}
+
+#: The line of a QSS lap (HDF5 group ``lap``; a file written before the racing line has none
+#: of them: the centreline).
+_QSS_LINE_ARRAYS = {
+    "n": ("m", "lateral offset of the line from the centreline, positive to the right"),
+    "x": ("m", "position of the line, x"),
+    "y": ("m", "position of the line, y"),
+    "s_line": ("m", "arc length along the line"),
 }
 
 
@@ -89,13 +98,14 @@ def _tree(text: str) -> dict[str, Any]:
 
 
 def _configure(track: Track, *, car: Car | None = None, diff_file: str | Path | None = None,
-               friction: float | None = None,
-               method: str | None = None) -> tuple[LapConfig, str]:
+               friction: float | None = None, method: str | None = None,
+               line: str | None = None) -> tuple[LapConfig, str]:
     """The track file's config and resolved YAML text with the car replaced by ``car``, its
-    differential by the file ``diff_file``, the road friction and the method set, as
-    :func:`lsd_ocp.config.track_file.load_lap_config` sets them for ``lap``'s ``--diff``,
-    ``--friction`` and ``--method`` (so the text stored in a result file is the CLI's, and a
-    bad value raises the CLI's one-line error).  Unchanged: the track's own config and text."""
+    differential by the file ``diff_file``, the road friction, the method and the QSS lap's
+    line (``qss.line``) set, as :func:`lsd_ocp.config.track_file.load_lap_config` sets them
+    for ``lap``'s ``--diff``, ``--friction``, ``--method`` and ``--line`` (so the text stored
+    in a result file is the CLI's, and a bad value raises the CLI's one-line error).
+    Unchanged: the track's own config and text."""
     from lsd_ocp.config.loader import Source, dump_resolved, expect_kind, load_data, validate
 
     data = _tree(track.yaml_text)
@@ -118,6 +128,10 @@ def _configure(track: Track, *, car: Car | None = None, diff_file: str | Path | 
         changed = True
     if method is not None and data.get("method") != method:
         data["method"] = method
+        changed = True
+    qss = data.get("qss")
+    if line is not None and not (isinstance(qss, dict) and qss.get("line") == line):
+        data["qss"] = {**qss, "line": line} if isinstance(qss, dict) else {"line": line}
         changed = True
     if not changed:
         return track.config, track.yaml_text
@@ -264,9 +278,17 @@ class QSSLap(Result):
     name : str
         The track file's name.
     s, t, U, ax, ay, kappa, U_limit : ndarray
-        Distance [m], time [s], speed [m/s], tangential and lateral acceleration [m/s^2]
-        (``ay = U^2 kappa``, positive in right-hand turns, SAE), centreline curvature [1/m] and
-        the cornering speed limit [m/s] at each point (:meth:`arrays` gives them with units).
+        Distance along the **centreline** [m] (the axis of every array, whichever line is
+        driven, so that laps on one track align by ``s``), time [s], speed [m/s], tangential
+        and lateral acceleration [m/s^2] (``ay = U^2 kappa``, positive in right-hand turns,
+        SAE), the curvature of the line driven [1/m] and the cornering speed limit [m/s] at
+        each point (:meth:`arrays` gives them with units).
+    line : {"centreline", "min_curvature"}
+        The line driven (``qss.line``, docs/tracks.md).
+    n, x, y, s_line : ndarray
+        The line at the same points: lateral offset from the centreline [m, + right], position
+        [m] and arc length along the line [m] (the distance the speed profile integrates;
+        ``s_line = s`` on the centreline).  None for a file written before lines were stored.
     lap_time : float
         Lap time [s].
     closed : bool
@@ -308,6 +330,11 @@ class QSSLap(Result):
     config_yaml: str = ""
     config_file: str = ""
     differential: str = ""
+    line: str = "centreline"
+    n: np.ndarray | None = None
+    x: np.ndarray | None = None
+    y: np.ndarray | None = None
+    s_line: np.ndarray | None = None
     _track: Track | None = field(default=None, repr=False)
 
     @property
@@ -339,9 +366,11 @@ class QSSLap(Result):
         return self.ggv.car
 
     def arrays(self) -> dict[str, results.Var]:
-        """The lap's arrays over ``s`` with their units (the HDF5 group ``lap``)."""
+        """The lap's arrays over ``s`` with their units (the HDF5 group ``lap``), the line's
+        ``n``, ``x``, ``y`` and ``s_line`` included when the lap has them."""
+        both = {**_QSS_ARRAYS, **_QSS_LINE_ARRAYS}
         return {n: results.Var(np.asarray(getattr(self, n)), u, ("s",), d)
-                for n, (u, d) in _QSS_ARRAYS.items()}
+                for n, (u, d) in both.items() if getattr(self, n) is not None}
 
     def to_result_file(self) -> results.ResultFile:
         """The ``lap`` result file of ``lsd-ocp lap --method qss`` (groups ``lap`` and
@@ -360,6 +389,7 @@ class QSSLap(Result):
                     "map_wall_time": self.map_wall_time,
                     "lap_wall_time": self.lap_wall_time,
                     "friction": self.friction,
+                    "line": self.line,
                 },
                 "envelope": env_attrs,
             },
@@ -395,6 +425,7 @@ class QSSLap(Result):
         ggv = GGResult(car=car, envelopes=_ggv_from_envelope(
             env, rf.group_attrs.get("envelope", {}), car.name, diff))
         arrays = {n: np.asarray(grp[n].data) for n in _QSS_ARRAYS}
+        arrays.update({n: np.asarray(grp[n].data) for n in _QSS_LINE_ARRAYS if n in grp})
         outside = int(ga.get("points_outside_map", 0))
         return cls(
             name=str(rf.attrs.get("name", "lap")), **arrays,
@@ -404,14 +435,15 @@ class QSSLap(Result):
             lap_wall_time=float(ga.get("lap_wall_time", 0.0)),
             warnings=[outside_map_warning(arrays["U"], ggv.speeds)] if outside else [],
             config_yaml=text, config_file=str(rf.attrs.get("config_file", "")),
-            differential=diff,
+            differential=diff, line=str(ga.get("line", "centreline")),
         )
 
     def plot(self, **options: Any) -> dict[str, Any]:
         """``{"speed": ..., "map": ...}``: speed, cornering limit and accelerations against
         distance, and the track map coloured by speed (the CLI's ``<stem>_speed.png`` and
-        ``<stem>_map.png``).  ``title`` replaces the track name in the titles; the map needs
-        the track's geometry (rebuilt from the stored config after a load)."""
+        ``<stem>_map.png``; the map draws the edges, the centreline and the line driven).
+        ``title`` replaces the track name in the titles; the map needs the track's geometry
+        (rebuilt from the stored config after a load)."""
         from lsd_ocp.plots import make_qss_map_figure, make_qss_speed_figure
 
         title = options.get("title", self.name)
@@ -454,11 +486,17 @@ def qss_lap(
     *,
     car: Car | str | Path | None = None,
     friction: float | None = None,
+    line: str | None = None,
     progress: Callable[[int], None] | None = None,
     check: bool = True,
 ) -> QSSLap:
     """The QSS lap of a track file: the car's GG-V map (thesis Ch. 5), then the speed profile
-    along the track over it (Sec 5.3), as ``lsd-ocp lap --method qss``.
+    along a line of the track over it (Sec 5.3), as ``lsd-ocp lap --method qss``.
+
+    The line is the track file's ``qss.line`` (default: the minimum-curvature line on a closed
+    circuit, the centreline on an open track; docs/tracks.md): the speed profile runs along the
+    line's own curvature and arc length, and the lap's arrays stay on the centreline distance
+    ``s`` with the line in ``n``, ``x``, ``y``, ``s_line``.
 
     The map's speeds are the track file's ``qss.speeds`` (default :func:`qss_map_speeds`),
     ``qss.points`` boundary points per envelope; an open track starts at ``qss.start_speed``
@@ -473,6 +511,8 @@ def qss_lap(
         Replaces the track file's car (``vehicle:``).
     friction : float, optional
         Road friction scale (thesis Sec 7.3.1); default: the track file's ``friction``.
+    line : {"centreline", "min_curvature"}, optional
+        The line driven (``lsd-ocp lap --line``); default: the track file's ``qss.line``.
     progress : callable, optional
         ``progress(n)`` after each GG point (``n`` points done since the last call; tqdm's
         ``update``): the map is the lap's work, ``len(qss_map_speeds(track)) * qss.points``
@@ -489,14 +529,16 @@ def qss_lap(
     Raises
     ------
     ConfigError, InputError
-        A bad track file, car or friction (the one-line errors of ``lsd-ocp lap``), or a line
-        the lap cannot drive.
+        A bad track file, car, friction or line (the one-line errors of ``lsd-ocp lap``), or a
+        line the lap cannot drive.
     SolverError
-        ``check`` and a GG point did not converge.
+        ``check`` and a GG point did not converge; the minimum-curvature QP did not solve.
     """
+    from lsd_ocp.qss.line import racing_line
+
     track = _as_track(track)
     car = _as_car(car)
-    cfg, text = _configure(track, car=car, friction=friction, method="qss")
+    cfg, text = _configure(track, car=car, friction=friction, method="qss", line=line)
     track = _with_config(track, cfg, text)
     vehicle = cfg.vehicle
     geometry = track.geometry
@@ -506,21 +548,29 @@ def qss_lap(
                   progress=progress)
     map_wall = time.perf_counter() - t0
     t1 = time.perf_counter()
+    kind = cfg.qss.line_on(geometry.closed)
     try:
-        lap = lap_on_track(ggv, geometry.s, geometry.kappa, closed=geometry.closed,
+        path = racing_line(geometry, kind)
+    except RuntimeError as exc:
+        raise SolverError(f"{track.path}: qss.line: {exc} (qss.line: centreline drives the "
+                          "centreline)") from None
+    try:
+        lap = lap_on_track(ggv, path.s_line, path.kappa, closed=geometry.closed,
                            start_speed=cfg.qss.start_speed)
     except ValueError as exc:
         raise InputError(f"{track.path}: {exc}") from None
     lap_wall = time.perf_counter() - t1
+    k = lap.s.size  # a closed circuit drops its repeated last sample
+    on = {n: np.asarray(getattr(path, n))[:k] for n in ("s", "n", "x", "y", "s_line")}
     res = QSSLap(
-        name=cfg.name, s=lap.s, t=lap.t, U=lap.U, ax=lap.ax, ay=lap.ay, kappa=lap.kappa,
+        name=cfg.name, s=on["s"], t=lap.t, U=lap.U, ax=lap.ax, ay=lap.ay, kappa=lap.kappa,
         U_limit=lap.U_limit, lap_time=lap.lap_time, closed=lap.closed,
         ggv=GGResult(car=_car_of(track, car), envelopes=ggv),
         friction=cfg.friction, points_outside_map=lap.outside_map, map_wall_time=map_wall,
         lap_wall_time=lap_wall,
         warnings=[outside_map_warning(lap.U, ggv.speeds)] if lap.outside_map else [],
         config_yaml=text, config_file=str(track.path), differential=vehicle.differential.type,
-        _track=track,
+        line=kind, n=on["n"], x=on["x"], y=on["y"], s_line=on["s_line"], _track=track,
     )
     if check and not res.converged:
         raise SolverError(f"{res.ggv.n_failed} GG point(s) did not converge; the lap used the "

@@ -24,7 +24,8 @@ from lsd_ocp.errors import ConfigError
 
 
 class QSSLapSettings(StrictModel):
-    """The QSS lap of thesis Sec 5.3: GG-V map speeds and the start of an open track."""
+    """The QSS lap of thesis Sec 5.3: GG-V map speeds, the start of an open track and the
+    line driven."""
 
     speeds: IncreasingSpeeds | None = Field(
         None,
@@ -37,6 +38,18 @@ class QSSLapSettings(StrictModel):
     start_speed: Speed | None = Field(
         None, description="open tracks: speed at the start [m/s]; default: the cornering limit"
     )
+    line: Literal["centreline", "min_curvature"] | None = Field(
+        None,
+        description="the line the QSS lap drives: centreline, or min_curvature (the "
+        "minimum-curvature line 1.2 m inside the edges, docs/tracks.md); default: "
+        "min_curvature on a closed circuit, centreline on an open track",
+    )
+
+    def line_on(self, closed: bool) -> str:
+        """The line driven on a ``closed`` circuit or an open track (the default resolved)."""
+        if self.line is not None:
+            return self.line
+        return "min_curvature" if closed else "centreline"
 
 
 def _sector_list(values: list[float]) -> list[float]:

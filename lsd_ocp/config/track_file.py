@@ -26,8 +26,10 @@ def load_lap_config(
     diff: str | Path | None = None,
     friction: float | None = None,
     method: str | None = None,
+    line: str | None = None,
 ):
-    """The validated track file (with command-line overrides) and its resolved YAML text."""
+    """The validated track file (with command-line overrides: ``line`` sets ``qss.line``) and
+    its resolved YAML text."""
     from lsd_ocp.config.lap import LapConfig
 
     data, src = load_data(path)
@@ -46,6 +48,9 @@ def load_lap_config(
             data["friction"] = friction
         if method is not None:
             data["method"] = method
+        if line is not None:
+            qss = data.get("qss")
+            data["qss"] = {**qss, "line": line} if isinstance(qss, dict) else {"line": line}
     return validate(data, LapConfig, src), dump_resolved(data)
 
 

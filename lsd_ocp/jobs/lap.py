@@ -36,15 +36,17 @@ class LapJob:
 
 
 def run_qss(
-    path: str | Path, *, diff=None, friction=None, output: Path | None = None, progress_factory=None
+    path: str | Path, *, diff=None, friction=None, line: str | None = None,
+    output: Path | None = None, progress_factory=None
 ) -> LapJob:
-    """GG-V map of the track file's car, then the QSS lap along the track's line."""
+    """GG-V map of the track file's car, then the QSS lap along the track's line (``line``:
+    ``--line``, replacing the file's ``qss.line``)."""
     if diff is not None and str(diff) == "optimal":
         raise InputError(
             "--diff optimal needs --method transient; the QSS optimum is the "
             "active differential (--diff configs/diffs/active.yaml)"
         )
-    cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss")
+    cfg, text = load_lap_config(path, diff=diff, friction=friction, method="qss", line=line)
     out = Path(output) if output is not None else default_output(cfg.name, "_qss.h5", "track")
     check_outputs(out, [out.with_name(out.stem + "_speed.png"),
                         out.with_name(out.stem + "_map.png")], inputs=[path, diff])

@@ -21,12 +21,19 @@ from typing import Any
 
 import numpy as np
 
-from lsd_ocp import interrupt
 from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.vehicle import chassis_params
+from lsd_ocp.qss.line import (  # the line's QP lives with the QSS lap that drives it
+    LINE_MARGIN,
+    bounded_least_squares,
+    curvature_operator,
+    line_problem,
+    min_curvature_line,
+)
 
 __all__ = [
     "GUESS_MAP_POINTS",
+    "LINE_MARGIN",
     "SIMPLE_MU",
     "SIMPLE_V_MAX",
     "Profile",
@@ -66,104 +73,6 @@ class Profile:
     n: np.ndarray | None = None
     psi: np.ndarray | None = None
     kappa: np.ndarray | None = None
-
-
-#: Distance [m] the minimum-curvature guess keeps from the track edges (about half a car width
-#: plus a little room, so that the guess's axle extremities are inside Eq 7.15-7.16).
-LINE_MARGIN = 1.2
-
-
-def curvature_operator(kappa: np.ndarray, h: float, closed: bool) -> Any:
-    """Sparse ``A`` with ``A n + kappa`` = the curvature of the line at offset ``n`` [1/m],
-    linearised: ``n'' + kappa^2 n`` by central differences on the uniform step ``h`` [m]
-    (periodic if ``closed``; an open track's end samples get no curvature from ``n``)."""
-    import scipy.sparse as sp
-
-    m = kappa.size
-    main = np.full(m, -2.0)
-    off = np.ones(m - 1)
-    D2 = sp.diags([off, main, off], [-1, 0, 1], shape=(m, m), format="lil")
-    if closed:
-        D2[0, m - 1] = 1.0
-        D2[m - 1, 0] = 1.0
-    else:
-        D2[0, :] = 0.0
-        D2[m - 1, :] = 0.0
-    return (D2.tocsr() / h**2 + sp.diags(kappa**2)).tocsr()
-
-
-def bounded_least_squares(A: Any, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``argmin ||A x - b||^2`` subject to ``lo <= x <= hi`` for a sparse ``A`` (scipy), as a
-    convex QP solved by IPOPT (exact constant Hessian ``2 A^T A``; objective divided by
-    ``||b||^2`` so that it starts at order one).  Raises ``RuntimeError`` if IPOPT fails."""
-    import casadi as ca
-
-    coo = A.tocoo()
-    Ad = ca.DM(ca.Sparsity.triplet(A.shape[0], A.shape[1], coo.row.tolist(), coo.col.tolist()),
-               coo.data.tolist())
-    x = ca.MX.sym("x", A.shape[1])
-    scale = max(float(b @ b), 1e-30)
-    f = ca.sumsqr(ca.mtimes(Ad, x) - ca.DM(b)) / scale
-    opts = {"print_time": False, "ipopt": {
-        "print_level": 0, "sb": "yes", "tol": 1e-10, "hessian_constant": "yes",
-        "mu_strategy": "adaptive", "max_iter": 500}}
-    solver = ca.nlpsol("min_curvature_qp", "ipopt", {"x": x, "f": f}, opts)
-    sol = solver(x0=np.clip(0.0, lo, hi), lbx=lo, ubx=hi)
-    interrupt.check()  # CasADi swallows a Ctrl-C during the solve (lsd_ocp.interrupt)
-    status = solver.stats().get("return_status", "unknown")
-    if not solver.stats().get("success", False):
-        raise RuntimeError(f"minimum-curvature line: IPOPT did not converge ({status})")
-    return np.array(sol["x"], dtype=float).ravel()
-
-
-def line_problem(track: Any, margin: float = LINE_MARGIN) -> tuple:
-    """The bounded least squares behind :func:`min_curvature_line`: ``min ||A n + kappa||^2``
-    with ``lo <= n <= hi`` on ``track``'s samples (a closed track without its repeated last
-    sample).  Returns ``s, kappa, h, A, lo, hi`` (``h`` the mean step [m], ``A`` from
-    :func:`curvature_operator`, ``lo``/``hi`` the edges less ``margin`` [m], never excluding
-    the centreline)."""
-    s = np.asarray(track.s, dtype=float)
-    kap = np.asarray(track.kappa, dtype=float)
-    closed = bool(track.closed)
-    if closed:
-        s, kap = s[:-1], kap[:-1]
-    h = float(np.mean(np.diff(s))) if s.size > 1 else 1.0
-    A = curvature_operator(kap, h, closed)
-    lo = -np.asarray(track.width_left_at(s), dtype=float) + margin
-    hi = np.asarray(track.width_right_at(s), dtype=float) - margin
-    return s, kap, h, A, np.minimum(lo, 0.0), np.maximum(hi, 0.0)
-
-
-def min_curvature_line(track: Any, margin: float = LINE_MARGIN) -> tuple[np.ndarray, ...]:
-    """A minimum-curvature racing line on ``track``'s samples.
-
-    Minimises ``sum (kappa + n'' + kappa^2 n)^2`` (the line's curvature, linearised in the
-    offset ``n``; ``n`` + right, ``kappa`` + right-hand turn) subject to
-    ``-w_left + margin <= n <= w_right - margin``: a bounded linear least-squares problem,
-    periodic on a closed track.  It is a sparse convex QP (banded Hessian ``2 A^T A``), solved
-    by IPOPT with MUMPS; the dense bounded-variable least squares used before took minutes on
-    a full circuit (Norisring, 2 296 samples: not finished after 14 min; this: well under a
-    second, docs/ocp.md).
-
-    Returns
-    -------
-    n, psi, kappa_line, s_line : numpy.ndarray
-        Offset [m], heading relative to the centreline [rad], the line's curvature [1/m] and
-        its arc length [m] at the samples.
-    """
-    s, kap, h, A, lo, hi = line_problem(track, margin)
-    closed = bool(track.closed)
-    x = bounded_least_squares(A, -kap, lo, hi)
-    n = np.clip(x, lo, hi)
-    kap_line = A @ n + kap
-    dn = np.gradient(n, s) if not closed else (np.roll(n, -1) - np.roll(n, 1)) / (2 * h)
-    psi = np.arctan2(dn, 1.0 - n * kap)
-    ds_line = np.hypot(1.0 - n * kap, dn)
-    if closed:
-        n, psi, kap_line, ds_line = (np.r_[a, a[0]] for a in (n, psi, kap_line, ds_line))
-        s = np.r_[s, float(track.length)]
-    s_line = np.r_[0.0, np.cumsum(0.5 * (ds_line[1:] + ds_line[:-1]) * np.diff(s))]
-    return n, psi, kap_line, s_line
 
 
 def simple_profile(track: Any, car: Any, friction: float = 1.0) -> Profile:
