@@ -113,6 +113,8 @@ STEPS = [
     # the options of the usage patterns that no example shows
     Step(None, "lsd-ocp lap tracks/bend_90.yaml --method qss --diff configs/diffs/open.yaml "
                "--friction 0.85 -o results/bend_qss.h5"),
+    Step(None, "lsd-ocp lap tracks/bend_90.yaml --line min_curvature -o results/bend_line.h5",
+         output="on the min-curvature line (open)"),
     Step(None, "lsd-ocp lap tracks/tour_bend.yaml --method transient --diff locked "
                "-o results/bend_transient.h5", output="transient lap time"),
     Step(None, "lsd-ocp fit-passive results/active.h5 -o results/active_passive.yaml"),
