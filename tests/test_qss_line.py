@@ -122,6 +122,23 @@ def test_the_lap_on_a_line_round_trips_through_hdf5(brands_laps, tmp_path):
     assert np.array_equal(np.asarray(offsets)[:, 0], lap.x)
 
 
+def test_a_lap_file_without_a_line_loads_as_a_centreline_lap(brands_laps, tmp_path):
+    """A QSS lap file written before the line was stored (no ``n``, ``x``, ``y``, ``s_line``,
+    no ``line`` attribute) loads as a lap on the centreline, and its map still draws."""
+    from lsd_ocp import results
+
+    rf = results.read(brands_laps["centreline"].to_hdf5(tmp_path / "new.h5"))
+    for name in ("n", "x", "y", "s_line"):
+        del rf.groups["lap"][name]
+    del rf.group_attrs["lap"]["line"]
+    back = lsd_ocp.load(results.write(tmp_path / "old.h5", rf))
+    assert back.line == "centreline" and back.n is None and back.s_line is None
+    assert set(back.arrays()) == {"s", "t", "U", "ax", "ay", "kappa", "U_limit"}
+    offsets = np.asarray(back.plot()["map"].axes[0].collections[0].get_offsets())
+    geo = back.track.geometry
+    assert offsets[:, 0] == pytest.approx(np.interp(back.s, geo.s, geo.x))
+
+
 # -- bad input -------------------------------------------------------------------------------
 
 def _track_file(tmp_path, extra: str = "") -> object:
