@@ -130,6 +130,8 @@ STEPS = [
     # the options of the usage patterns that no example shows
     Step(None, "lsd-ocp lap tracks/bend_90.yaml --method qss --diff configs/diffs/open.yaml "
                "--friction 0.85 -o results/bend_qss.h5"),
+    Step(None, "lsd-ocp lap tracks/bend_90.yaml --line min_curvature -o results/bend_line.h5",
+         output="on the min-curvature line (open)"),
     Step(None, "lsd-ocp lap tracks/tour_bend.yaml --method transient --diff locked "
                "-o results/bend_transient.h5", output="transient lap time"),
     # report of several files (MORE.h5 of the usage line): QSS and transient laps, a GG map
