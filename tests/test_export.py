@@ -58,7 +58,12 @@ def locked():
 
 @pytest.fixture(scope="module")
 def brands():
-    return qss_lap(BRANDS)
+    return qss_lap(BRANDS, line="centreline")
+
+
+@pytest.fixture(scope="module")
+def brands_line():
+    return qss_lap(BRANDS)  # the default on a closed circuit: the minimum-curvature line
 
 
 @pytest.fixture(scope="module")
@@ -187,6 +192,22 @@ def test_closed_raceline_repeats_its_first_point(brands):
     assert turning == pytest.approx(-geo.total_turning, rel=1e-3)
     assert abs(turning) == pytest.approx(2 * np.pi, rel=1e-3)
     assert np.allclose(line["kappa_radpm"], -geo.kappa_at(line["s_m"]))
+
+
+def test_raceline_of_a_qss_lap_on_its_line_is_that_line(brands_line):
+    assert brands_line.line == "min_curvature"
+    line = raceline(brands_line)
+    assert np.allclose(line["x_m"][:-1], brands_line.x) and np.allclose(line["y_m"][:-1],
+                                                                        brands_line.y)
+    # its own arc length (chords of the 1 m samples: within 1e-4 of the exact s_line)
+    assert line["s_m"][-1] == pytest.approx(brands_line.s_line[-1]
+                                            + np.hypot(brands_line.x[0] - brands_line.x[-1],
+                                                       brands_line.y[0] - brands_line.y[-1]),
+                                            rel=1e-4)
+    assert line["s_m"][-1] != pytest.approx(brands_line.track.geometry.length, rel=1e-3)
+    turning = np.trapezoid(line["kappa_radpm"], line["s_m"])
+    assert abs(turning) == pytest.approx(2 * np.pi, rel=1e-3)
+    assert _direction_agrees(line) < 0.02
 
 
 def test_transient_raceline_stays_on_the_track_and_turns_90_degrees(locked):

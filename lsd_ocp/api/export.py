@@ -227,7 +227,7 @@ def raceline(result: QSSLap | Lap | str | Path) -> dict[str, np.ndarray]:
     """The racing line of a lap in the TUMFTM raceline convention, by column
     (:data:`RACELINE_COLUMNS`), one point per sample of the result.
 
-    * ``s_m``: arclength along the line itself [m] (the centreline for a QSS lap);
+    * ``s_m``: arclength along the line itself [m] (the centreline's for a QSS lap on it);
     * ``x_m``, ``y_m``: the line in the track's global frame [m];
     * ``psi_rad``: heading, 0 = north (+y), positive anticlockwise, in [-pi, pi) (TUMFTM
       trajectory_planning_helpers ``calc_head_curv_num``: ``atan2(dy, dx) - pi/2``);
@@ -237,8 +237,9 @@ def raceline(result: QSSLap | Lap | str | Path) -> dict[str, np.ndarray]:
     * ``ax_mps2``: ``(vx[i+1]^2 - vx[i]^2) / (2 (s[i+1] - s[i]))``, constant from a point to
       the next (TUMFTM ``calc_ax_profile``); 0 at the end of an open line.
 
-    A QSS lap runs on the centreline: its heading and curvature are the track's.  A transient
-    lap's come from its racing line ``x, y`` by central differences.  On a closed track the
+    A QSS lap on the centreline has the track's heading and curvature; one on its racing line
+    (``qss.line: min_curvature``) and a transient lap take them from the line ``x, y`` by
+    central differences.  On a closed track the
     last point repeats the first at ``s_m`` = the line's length (TUMFTM's ``traj_race_cl``).
     """
     lap = as_lap(result)
@@ -251,7 +252,7 @@ def raceline(result: QSSLap | Lap | str | Path) -> dict[str, np.ndarray]:
         s = sc - sc[0]
         psi = _wrap(-geo.heading_at(sc) - np.pi / 2)
         kappa = -geo.kappa_at(sc)
-        if hasattr(lap, "x"):  # a lap on its own line: the line's geometry
+        if getattr(lap, "line", "centreline") != "centreline":  # on its own racing line
             s, psi, kappa = _heading_curvature(x, y, closed)
     else:
         closed = bool(lap.result.attrs.get("closed", False))
