@@ -568,6 +568,15 @@ def lap(
             f"constraints; build {result.build_time:.2f} s, solve "
             f"{result.solve_time:.2f} s"
         )
+        lap_ = result.lap
+        if lap_.accuracy is not None:
+            st = lap_.mesh_stages
+            click.echo(f"  error-controlled mesh: estimated lap-time error "
+                       f"{lap_.estimated_error:.2e} s (tolerance {lap_.accuracy:g} x lap time "
+                       f"= {lap_.accuracy * lap_.lap_time:.2e} s); stages (intervals, "
+                       "iterations): " + ", ".join(
+                           f"{int(n)}/{int(i)}" for n, i in zip(st["intervals"],
+                                                                st["iterations"], strict=True)))
         if result.sensitivities is not None:
             sv = result.sensitivities
             click.echo(f"lap-time sensitivities at the optimum ({sv.cost * 1e3:.1f} ms, "
@@ -575,6 +584,12 @@ def lap(
             click.echo(sv.table())
         for path in result.files:
             click.echo(f"wrote {path}")
+        if lap_.accuracy_met is False:
+            raise SolverError(
+                f"{result.name}: the estimated lap-time error {lap_.estimated_error:.2e} s is "
+                f"above the tolerance ({lap_.accuracy:g} x lap time) after "
+                f"{len(lap_.mesh_stages['intervals']) - 1} refined meshes "
+                "(transient.mesh_stages); the lap is written flagged accuracy_met = false")
         return
     result = job.run_qss(
         track, diff=diff, friction=friction, output=output, progress_factory=_progress_factory

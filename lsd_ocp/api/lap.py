@@ -660,16 +660,45 @@ class Lap(Result):
         return int(self.result.attrs.get("n_constraints", 0))
 
     @property
+    def estimated_error(self) -> float:
+        """Estimated lap-time error of the final mesh [s] (:func:`lsd_ocp.ocp.mesh.
+        interval_errors`; NaN when no estimate was made)."""
+        return float(self.result.attrs.get("estimated_error", np.nan))
+
+    @property
+    def accuracy(self) -> float | None:
+        """The relative lap-time tolerance the mesh was chosen for (``transient.accuracy``),
+        or None on a fixed ``step``."""
+        a = self.result.attrs.get("accuracy")
+        return None if a is None else float(a)
+
+    @property
+    def accuracy_met(self) -> bool | None:
+        """The estimated lap-time error is below ``accuracy`` times the lap time (None on a
+        fixed ``step``).  False: the mesh hit ``mesh_stages`` first, and the lap is flagged."""
+        a = self.result.attrs.get("accuracy_met")
+        return None if a is None else bool(a)
+
+    @property
+    def mesh_stages(self) -> dict[str, np.ndarray]:
+        """The mesh stages, solved in order: ``intervals``, ``iterations``, ``solve_time``
+        [s], ``lap_time`` [s], ``estimated_error`` [s] and ``converged``, one entry each."""
+        arr = self.result.arrays
+        return {k[len("stage_"):]: np.asarray(v.data) for k, v in arr.items()
+                if k.startswith("stage_")}
+
+    @property
     def stats(self) -> dict[str, Any]:
         """``ipopt_status``, ``iterations``, ``build_time`` and ``solve_time`` [s], the NLP
-        size (``n_variables``, ``n_constraints``), ``mesh_step`` [m], ``intervals`` and
-        ``mode``."""
+        size (``n_variables``, ``n_constraints``), ``mesh_step`` [m], ``intervals``,
+        ``mode``, ``estimated_error`` [s] and ``accuracy_met``."""
         a = self.result.attrs
         return {"ipopt_status": self.ipopt_status, "iterations": self.iterations,
                 "build_time": self.build_time, "solve_time": self.solve_time,
                 "n_variables": self.n_variables, "n_constraints": self.n_constraints,
                 "mesh_step": float(a.get("mesh_step", np.nan)),
-                "intervals": int(a.get("intervals", 0)), "mode": self.mode}
+                "intervals": int(a.get("intervals", 0)), "mode": self.mode,
+                "estimated_error": self.estimated_error, "accuracy_met": self.accuracy_met}
 
     @property
     def track(self) -> Track:
@@ -758,12 +787,14 @@ class Lap(Result):
         return t if self.converged else t + f" (NOT converged: {self.ipopt_status})"
 
     def plot(self, **options: Any) -> dict[str, Any]:
-        """``{"map": ..., "traces": ..., "wear": ...}``: the racing line coloured by speed and
-        by lock state (Fig 7.2), the speed / steer / torque / ``T_lock`` / wheel-speed
-        traces (Figs 7.4-7.5) and the driven-wheel wear energy (Fig 7.3); the CLI's
-        ``<stem>_map.png``, ``_traces.png``, ``_wear.png``.  ``title`` replaces the title.
-        With a sensitivities table (:meth:`sensitivities`) also ``"sensitivities"``: the
-        lap-time change per +1 % of each parameter (``<stem>_sensitivities.png``)."""
+        """``{"map": ..., "traces": ..., "wear": ..., "mesh": ...}``: the racing line coloured
+        by speed and by lock state (Fig 7.2), the speed / steer / torque / ``T_lock`` /
+        wheel-speed traces (Figs 7.4-7.5), the driven-wheel wear energy (Fig 7.3) and the
+        mesh density along the track with the estimated error per interval; the CLI's
+        ``<stem>_map.png``, ``_traces.png``, ``_wear.png``, ``_mesh.png``.  ``title``
+        replaces the title.  With a sensitivities table (:meth:`sensitivities`) also
+        ``"sensitivities"``: the lap-time change per +1 % of each parameter
+        (``<stem>_sensitivities.png``)."""
         figs = plot_laps([self], title=options.get("title", self.title))
         if self._sensitivities is not None:
             figs["sensitivities"] = self._sensitivities.figure(
@@ -773,14 +804,19 @@ class Lap(Result):
 
 
 def plot_laps(laps: list[Lap], *, title: str | None = None) -> dict[str, Any]:
-    """Several transient laps in one set of figures (``{"map", "traces", "wear"}``), each
+    """Several transient laps in one set of figures (``{"map", "traces", "wear", "mesh"}``), each
     labelled by its mode: the first lap's racing line on its track with the others dashed,
     their traces and wear energies overlaid (for example open, locked and optimal on the
     90-degree bend, thesis Figs 7.2-7.5).  Nothing is written.
 
     ``title`` default: the track name and each lap's mode and time.
     """
-    from lsd_ocp.ocp.plots import make_map_figure, make_traces_figure, make_wear_figure
+    from lsd_ocp.ocp.plots import (
+        make_map_figure,
+        make_mesh_figure,
+        make_traces_figure,
+        make_wear_figure,
+    )
 
     if not laps:
         raise InputError("plot_laps: expected at least one Lap")
@@ -790,7 +826,8 @@ def plot_laps(laps: list[Lap], *, title: str | None = None) -> dict[str, Any]:
     geometry = laps[0].track.geometry
     return {"map": make_map_figure(res, geometry, title),
             "traces": make_traces_figure(res, title),
-            "wear": make_wear_figure(res, title)}
+            "wear": make_wear_figure(res, title),
+            "mesh": make_mesh_figure(res, title)}
 
 
 def _split_diff(diff: Any) -> tuple[str | None, str | Path | None, Any]:

@@ -78,8 +78,24 @@ class TransientSettings(StrictModel):
 
     step: Bounded(0.01, 100.0, "m") | None = Field(
         None,
-        description="mesh step along the centreline [m]; default 0.5 m on open tracks "
-        "(manoeuvres) and 3 m on closed circuits",
+        description="fixed uniform mesh step along the centreline [m]; when set, the mesh is "
+        "this uniform one (with the coarser mesh_sequence levels first) and 'accuracy' is not "
+        "used; default: the mesh is chosen by 'accuracy' (with accuracy null: 0.5 m on open "
+        "tracks (manoeuvres) and 3 m on closed circuits)",
+    )
+    accuracy: Bounded(1e-8, 0.1, "1") | None = Field(
+        1e-4,
+        description="relative tolerance on the lap time that chooses the mesh when 'step' is "
+        "not set: the coarsest mesh level is solved, the error of each interval estimated, "
+        "intervals split where it is large and merged where it is far below, and the problem "
+        "re-solved warm until the estimated lap-time error is below accuracy x lap time "
+        "(ocp/mesh.py, docs/ocp.md); null: the fixed default step",
+    )
+    mesh_stages: BoundedInt(1, 20) = Field(
+        6,
+        description="accuracy-driven mesh: at most this many refined meshes after the first; "
+        "a lap whose estimated error is still above the tolerance then is flagged "
+        "(accuracy_met false) and the CLI exits 1",
     )
     degree: BoundedInt(1, 9) = Field(3, description="collocation polynomial degree")
     scheme: Literal["radau", "legendre"] = Field(
@@ -206,6 +222,11 @@ class TransientSettings(StrictModel):
         if self.mesh_sequence == "auto":
             return [h for h in AUTO_MESH_LEVELS[bool(closed)] if h >= 2.0 * step]
         return [h for h in self.mesh_sequence if h > step]
+
+    @property
+    def adaptive(self) -> bool:
+        """The mesh is chosen by ``accuracy`` (``step`` unset, ``accuracy`` set)."""
+        return self.step is None and self.accuracy is not None
 
     def mesh_step(self, closed: bool) -> float:
         """The mesh step [m]: ``step`` or the default for an open / closed track."""

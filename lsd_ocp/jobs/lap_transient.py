@@ -105,7 +105,7 @@ def run_transient(
     out = Path(output) if output is not None else (
         default_output(cfg.name, f"_transient_{mode}.h5", "track")
     )
-    pngs = ("map", "traces", "wear") + (("sensitivities",) if sens_keys else ())
+    pngs = ("map", "traces", "wear", "mesh") + (("sensitivities",) if sens_keys else ())
     check_outputs(out, [Path(f"{out.with_suffix('')}_{k}.png") for k in pngs],
                   inputs=[path, diff_file])
     track = Track(cfg, build_lap_track(path, cfg), text, Path(path))

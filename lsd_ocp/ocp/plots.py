@@ -13,7 +13,7 @@ import numpy as np
 
 from lsd_ocp.plots import plt
 
-__all__ = ["make_map_figure", "make_traces_figure", "make_wear_figure"]
+__all__ = ["make_map_figure", "make_mesh_figure", "make_traces_figure", "make_wear_figure"]
 
 
 def _edges(track: Any) -> tuple:
@@ -90,4 +90,29 @@ def make_wear_figure(results: list, title: str = "") -> Any:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title)
+    return fig
+
+
+def make_mesh_figure(results: list, title: str = "") -> Any:
+    """Mesh density along the track: intervals per 100 m against s (the final mesh of each
+    result, array ``mesh_edges``), with the estimated lap-time error per metre of each interval
+    (``interval_error``, :mod:`lsd_ocp.ocp.mesh`) below."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    for res in results:
+        if "mesh_edges" not in res.arrays:
+            continue
+        lbl = res.attrs.get("mode", "")
+        edges = res["mesh_edges"]
+        h = np.diff(edges)
+        a1.stairs(100.0 / h, edges, label=f"{lbl} ({h.size} intervals)")
+        if "interval_error" in res.arrays:
+            a2.stairs(np.maximum(res["interval_error"] / h, 1e-16), edges, label=lbl)
+    a1.set_ylabel("intervals per 100 m")
+    a1.grid(True, alpha=0.3)
+    a1.legend(fontsize=8)
+    a2.set_yscale("log")
+    a2.set_ylabel("estimated lap-time error [s/m]")
+    a2.set_xlabel("s [m]")
+    a2.grid(True, alpha=0.3)
+    fig.suptitle(title)
     return fig

@@ -5,7 +5,8 @@ Two steps, both pure construction (no solving here):
 * :func:`build_ocp_model` turns the Chapter 7 vehicle Function (``"vehicle_ch7"``) and a
   differential mode into the distance-domain dynamics of the OCP states ``z`` with the
   control-rate inputs ``w`` (Functions ``"ocp_rhs"``, ``"ocp_outputs"``, ``"ocp_load_residual"``);
-* :func:`build_problem` transcribes them on a uniform mesh in ``s`` with ``d``-point
+* :func:`build_problem` transcribes them on a mesh in ``s`` (uniform, or any interval edges:
+  the error-controlled mesh of :mod:`lsd_ocp.ocp.mesh`) with ``d``-point
   collocation and returns the NLP (variables, parameters, objective, constraints, bounds,
   initial guess and an unpacking Function).
 
@@ -415,7 +416,7 @@ class OcpProblem:
     N : int
         Number of mesh intervals.
     h : float
-        Mesh step [m].
+        Mean mesh step ``L / N`` [m] (the step of a uniform mesh).
     s_nodes : numpy.ndarray
         (N+1,) interval boundaries [m].
     s_colloc : numpy.ndarray
@@ -430,6 +431,8 @@ class OcpProblem:
     lbx, ubx, lbg, ubg, x0, p0 : numpy.ndarray
         Bounds, initial guess (scaled) and parameter values (read and change them by name:
         :meth:`parameter`, :meth:`set_parameters`).
+    steps : numpy.ndarray
+        (N,) interval lengths ``h_k`` [m] (``h * h_ratio``; all ``h`` on a uniform mesh).
     unpack : casadi.Function
         ``"unpack"``: input ``v`` (scaled decision vector); outputs ``Zn`` (n_z, N+1) node
         states, ``Zc`` (n_z, N d) collocation states, ``W`` (n_w, N) rates, all physical.
@@ -437,7 +440,7 @@ class OcpProblem:
         Name -> slice of ``g`` (``defect``, ``continuity``, ``path``, ``boundary``).
     parameters : ParameterLayout
         Names of ``p0``'s slices: the model's parameters, then ``h``, ``nominal_time``,
-        ``kappa`` and ``kappa_start`` (:mod:`lsd_ocp.ocp.parameters`).
+        ``kappa``, ``kappa_start`` and ``h_ratio`` (:mod:`lsd_ocp.ocp.parameters`).
     """
 
     model: OcpModel
@@ -458,6 +461,7 @@ class OcpProblem:
     unpack: ca.Function
     g_blocks: dict
     parameters: ParameterLayout
+    steps: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def n_variables(self) -> int:
@@ -497,11 +501,17 @@ class OcpProblem:
         return self.p0[self.parameters.prefix(self.model.parameters)]
 
 
-def nlp_parameters(model: OcpModel, n_points: int) -> ParameterLayout:
+def nlp_parameters(model: OcpModel, n_points: int, n_intervals: int | None = None
+                   ) -> ParameterLayout:
     """The NLP's parameter layout: the model's parameters, the mesh step ``h``, the
-    ``nominal_time``, the curvature at the ``n_points`` collocation points and at the start."""
+    ``nominal_time``, the curvature at the ``n_points`` collocation points and at the start,
+    and ``h_ratio``, the ``n_intervals`` interval lengths divided by ``h`` (``h_k = h
+    h_ratio_k``: exactly 1 on a uniform mesh, so a uniform mesh evaluates as with a scalar
+    step; the mesh edges are parameters, so one built solver serves every mesh of ``N``
+    intervals).  ``n_intervals`` defaults to ``n_points`` (degree 1)."""
+    n_int = n_points if n_intervals is None else int(n_intervals)
     return model.parameters.extended(("h", 1), ("nominal_time", 1), ("kappa", n_points),
-                                     ("kappa_start", 1))
+                                     ("kappa_start", 1), ("h_ratio", n_int))
 
 
 def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
@@ -559,7 +569,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     Zn = ca.reshape(v[:i0], nz, N + 1)
     Zc = ca.reshape(v[i0:i1], nz, N * d)
     Wv = ca.reshape(v[i1:], nw, N)
-    layout = nlp_parameters(model, N * d)
+    layout = nlp_parameters(model, N * d, N)
     p = ca.MX.sym("p", layout.size)
     par = layout.split(p)
     model_par = p[layout.prefix(model.parameters)]
@@ -568,6 +578,9 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     kap_0 = par["kappa_start"]
 
     mats = collocation_matrices(col, N)
+    # per-interval steps h h_ratio_k, repeated at each collocation point (a ratio of exactly
+    # 1 leaves every product and quotient of the uniform mesh bit for bit as it was)
+    ratio_pts = ca.mtimes(ca.reshape(par["h_ratio"], 1, N), mats["E"])
     zs = ca.DM(model.z_scale)
     ws = ca.DM(model.w_scale)
     F = model.rhs.map(N * d, "thread", threads) if threads > 1 else model.rhs.map(N * d)
@@ -575,7 +588,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, model_par)
     Z0 = Zn[:, :N]
     dz = ca.mtimes(Z0, mats["A"]) + ca.mtimes(Zc, mats["B"])
-    g_def = ca.vec(dz / h - f / zs)
+    g_def = ca.vec(dz / ca.repmat(h * ratio_pts, nz, 1) - f / zs)
     z_end = ca.mtimes(Z0, mats["A_end"]) + ca.mtimes(Zc, mats["B_end"])
     g_con = ca.vec(Zn[:, 1:] - z_end)
     g_path = ca.vec(path)
@@ -583,7 +596,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
         g_bnd = Zn[:, N] - Zn[:, 0]
     else:
         g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, model_par)
-    J = h * ca.dot(ca.DM(mats["w_q"]).T, Sf) / T_nom
+    J = h * ca.dot(ca.DM(mats["w_q"]).T * ratio_pts, Sf) / T_nom
     if regularisation > 0:
         J = J + regularisation * ca.sumsqr(Wv) / (nw * N)
     g = ca.vertcat(g_def, g_con, g_path, g_bnd)
@@ -600,7 +613,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
 
 
 def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
-                  friction: float = 1.0) -> OcpProblem:
+                  friction: float = 1.0, edges: np.ndarray | None = None) -> OcpProblem:
     """Transcribe the minimum-time problem on ``track`` (direct collocation in ``s``).
 
     Parameters
@@ -617,6 +630,9 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
         ``time`` [s] (see :mod:`lsd_ocp.ocp.guess`; :func:`mesh` gives the mesh).
     friction : float
         Road friction scale λμ (Sec 7.3.1).
+    edges : numpy.ndarray, optional
+        Interval edges [m] (N+1,) from 0 to the track length, increasing: a non-uniform mesh
+        (:mod:`lsd_ocp.ocp.mesh`); default the uniform mesh of ``settings`` (:func:`mesh`).
 
     Returns
     -------
@@ -629,9 +645,11 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
     """
     col = collocation(settings.degree, settings.scheme)
     closed = bool(track.closed)
-    s_nodes, s_c, h = mesh(track, settings)
+    s_nodes, s_c, h = mesh(track, settings, edges)
     N = s_nodes.size - 1
     d = col.degree
+    steps = np.diff(s_nodes) if edges is not None else np.full(N, h)
+    h_ratio = steps / h if edges is not None else np.ones(N)
     nlp, blocks, unpack, key, layout = _symbolic_nlp(
         model, col, N, closed, settings.regularisation, int(getattr(settings, "threads", 1)))
     nw = model.n_w
@@ -663,21 +681,36 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
     kap_c = track.kappa_at(s_c).T.ravel(order="F")  # (d, N) column-major = interval-major
     T_nom = settings.nominal_time or float(guess.get("time", N * h / 30.0))
     p0 = layout.pack(friction=friction, eps_dw=settings.eps_dw, h=h, nominal_time=T_nom,
-                     kappa=kap_c, kappa_start=float(track.kappa_at(0.0)))
+                     kappa=kap_c, kappa_start=float(track.kappa_at(0.0)), h_ratio=h_ratio)
     prob = OcpProblem(
         model=model, colloc=col, N=N, h=h, s_nodes=s_nodes, s_colloc=s_c, closed=closed,
         nlp=nlp, key=key, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.zeros(lbx.size), p0=p0,
-        unpack=unpack, g_blocks=blocks, parameters=layout,
+        unpack=unpack, g_blocks=blocks, parameters=layout, steps=h * h_ratio,
     )
     x0 = prob.pack(guess["Zn"], guess["Zc"], guess["W"])
     prob.x0 = np.clip(x0, lbx, ubx)
     return prob
 
 
-def mesh(track: Any, settings: Any) -> tuple[np.ndarray, np.ndarray, float]:
-    """Uniform mesh on ``track``: nodes (N+1,), collocation points (N, d) [m] and the step."""
+def mesh(track: Any, settings: Any, edges: np.ndarray | None = None
+         ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The mesh on ``track``: nodes (N+1,), collocation points (N, d) [m] and the (mean) step.
+
+    Without ``edges`` the uniform mesh of ``settings.mesh_step`` (``N = ceil(L / step)``);
+    with ``edges`` (N+1,) [m], increasing from 0 to the track length, that mesh (the
+    collocation points at ``s_k + tau_j h_k``) and its mean step ``L / N``.
+    """
     col = collocation(settings.degree, settings.scheme)
     L = float(track.length)
+    if edges is not None:
+        s_nodes = np.asarray(edges, dtype=float).copy()
+        if (s_nodes.ndim != 1 or s_nodes.size < 3 or abs(s_nodes[0]) > 1e-9
+                or abs(s_nodes[-1] - L) > 1e-6 * max(L, 1.0) or np.any(np.diff(s_nodes) <= 0)):
+            raise ValueError(f"mesh edges must increase from 0 to the track length {L:g} m "
+                             "(at least 2 intervals)")
+        s_nodes[0], s_nodes[-1] = 0.0, L
+        steps = np.diff(s_nodes)
+        return s_nodes, s_nodes[:-1, None] + steps[:, None] * col.tau[None, :], L / steps.size
     step = settings.mesh_step(bool(track.closed))
     N = max(2, int(np.ceil(L / step - 1e-9)))
     h = L / N

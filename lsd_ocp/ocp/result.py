@@ -120,7 +120,8 @@ def make_result(problem: Any, v: np.ndarray, outcome_like: dict, track: Any) -> 
     Sf_c = np.array(model.rhs.map(N * problem.colloc.degree)(
         Zc, np.repeat(W, problem.colloc.degree, axis=1),
         track.kappa_at(problem.s_colloc.ravel())[None, :], params)[1], dtype=float).ravel()
-    dt = problem.h * (Sf_c.reshape(N, -1) @ problem.colloc.B)
+    steps = np.asarray(getattr(problem, "steps", np.full(N, problem.h)), dtype=float)
+    dt = steps * (Sf_c.reshape(N, -1) @ problem.colloc.B)
     t = np.r_[0.0, np.cumsum(dt)]
     V = results.Var
     d1 = ("s",)

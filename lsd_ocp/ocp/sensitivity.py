@@ -68,7 +68,7 @@ __all__ = [
 PARAMETER_UNITS: dict[str, str] = {"friction": "1", "eps_dw": "rad/s"}
 
 #: NLP parameters that describe the mesh, not the car or the road: no sensitivity of them.
-MESH_PARAMETERS = ("h", "nominal_time", "kappa", "kappa_start")
+MESH_PARAMETERS = ("h", "nominal_time", "kappa", "kappa_start", "h_ratio")
 
 
 def _units() -> dict[str, str]:
@@ -103,8 +103,9 @@ def known_keys() -> tuple[str, ...]:
     for before a problem is built (the CLI checks ``--sensitivities`` against them)."""
     from lsd_ocp.ocp.parameters import MODEL_PARAMETERS
 
-    return tuple(n for n, size in MODEL_PARAMETERS.entries
-                 if size == 1 and n not in MESH_PARAMETERS)
+    names = [n for n, size in MODEL_PARAMETERS.entries if size == 1 and n not in MESH_PARAMETERS]
+    names += [n for n in _units() if n not in names]
+    return tuple(names)
 
 
 def check_keys(keys: Iterable[str] | None, valid: Sequence[str]) -> tuple[str, ...]:
@@ -327,18 +328,13 @@ def solve_lap_kkt(car: Any, track: Any, settings: Any, *, mode: str, friction: f
                   ) -> tuple[StrategyOutcome, KktPoint]:
     """:func:`lsd_ocp.ocp.strategy.solve_lap` that also returns the final KKT point.
 
-    The same strategy, stage by stage (it calls the strategy's one level, which hands back the
-    final IPOPT outcome that :func:`~lsd_ocp.ocp.strategy.solve_lap` drops).
+    The same strategy (:func:`~lsd_ocp.ocp.strategy.solve_lap_outcome` hands back the final
+    IPOPT outcome that :func:`~lsd_ocp.ocp.strategy.solve_lap` drops).
     """
     from lsd_ocp.ocp import strategy
-    from lsd_ocp.ocp.solve import check_linear_solver
 
-    try:
-        check_linear_solver(settings.ipopt)
-    except ValueError as exc:
-        raise InputError(f"transient.{exc}") from None
-    result, problem, outcome, build_time = strategy._solve(
-        car, track, settings, mode, friction, progress or (lambda _msg: None))
+    result, problem, outcome, build_time = strategy.solve_lap_outcome(
+        car, track, settings, mode=mode, friction=friction, progress=progress)
     kkt = KktPoint(problem=problem, v=np.array(outcome.v), lam_x=np.array(outcome.lam_x),
                    lam_g=np.array(outcome.lam_g), p=np.array(problem.p0),
                    converged=bool(outcome.converged), solve_time=float(result.solve_time),
@@ -419,7 +415,9 @@ def lap_time_of(problem: OcpProblem, v: np.ndarray, p: np.ndarray | None = None)
     params = np.asarray(p[layout.prefix(problem.model.parameters)], dtype=float)
     Sf = np.array(problem.model.rhs.map(Zc.shape[1])(Zc, np.repeat(W, d, axis=1), kap,
                                                       params)[1], dtype=float).ravel()
-    return float(problem.h * (Sf.reshape(problem.N, -1) @ problem.colloc.B).sum())
+    steps = np.asarray(getattr(problem, "steps", None) if getattr(problem, "steps", None)
+                       is not None else np.full(problem.N, problem.h), dtype=float).ravel()
+    return float((steps * (Sf.reshape(problem.N, -1) @ problem.colloc.B)).sum())
 
 
 @dataclass(frozen=True)

@@ -5,9 +5,15 @@ of the differential mode, takes the initial guess (QSS lap or point-mass profile
 :mod:`lsd_ocp.ocp.guess`), transcribes (:mod:`lsd_ocp.ocp.problem`) and solves with IPOPT
 (:mod:`lsd_ocp.ocp.solve`).  Around that single solve:
 
-* **mesh sequence** (``settings.coarse_steps``): the problem is first solved on the coarser
-  meshes, coarsest first, and each converged solution is interpolated onto the next mesh
-  (:func:`~lsd_ocp.ocp.guess.guess_from_mesh`) with its multipliers
+* **error-controlled mesh** (``settings.adaptive``: ``accuracy`` set, ``step`` not, the
+  default): the coarsest mesh level is solved (with the locked warm start below), the lap-time
+  error of each interval is estimated (:func:`~lsd_ocp.ocp.mesh.interval_errors`), the mesh is
+  split and merged (:func:`~lsd_ocp.ocp.mesh.refine_edges`) and solved again from the
+  interpolated solution and its multipliers, until the estimated error is below ``accuracy``
+  times the lap time or ``mesh_stages`` refined meshes were solved (``accuracy_met``);
+* **mesh sequence** (``settings.coarse_steps``, a fixed ``step``): the problem is first
+  solved on the coarser meshes, coarsest first, and each converged solution is interpolated
+  onto the next mesh (:func:`~lsd_ocp.ocp.guess.guess_from_mesh`) with its multipliers
   (:func:`~lsd_ocp.ocp.warm.transfer_multipliers`) as a primal-dual warm start;
 * **locked warm start** (optimal or passive mode with ``warm_start: locked``): the exactly
   locked axle is solved first and its solution, mapped onto the differential's states
@@ -43,7 +49,8 @@ if TYPE_CHECKING:
     from lsd_ocp.ocp.result import TransientResult
     from lsd_ocp.track import Track
 
-__all__ = ["StrategyOutcome", "derivative_backend", "ocp_model", "resolve_mode", "solve_lap"]
+__all__ = ["StrategyOutcome", "derivative_backend", "ocp_model", "resolve_mode", "solve_lap",
+           "solve_lap_outcome"]
 
 
 class StrategyOutcome(NamedTuple):
@@ -140,15 +147,151 @@ def solve_lap(car: CarConfig, track: Track, settings: TransientSettings, *, mode
         A setting cannot be used here (``transient.ipopt.linear_solver``,
         ``transient.derivatives``, or a differential the mode cannot take).
     """
+    result, problem, _outcome, build_time = solve_lap_outcome(
+        car, track, settings, mode=mode, friction=friction, progress=progress)
+    return StrategyOutcome(result, problem, build_time)
+
+
+def solve_lap_outcome(car: CarConfig, track: Track, settings: TransientSettings, *, mode: str,
+                      friction: float = 1.0, progress: Callable[[str], None] | None = None
+                      ) -> tuple:
+    """:func:`solve_lap` that also hands back the final IPOPT outcome (for the KKT point of
+    :mod:`lsd_ocp.ocp.sensitivity`): ``(result, problem, outcome, build_time)``."""
     from lsd_ocp.ocp.solve import check_linear_solver
 
     try:
         check_linear_solver(settings.ipopt)
     except ValueError as exc:
         raise InputError(f"transient.{exc}") from None
-    result, problem, _, build_time = _solve(car, track, settings, mode, friction,
-                                            progress or (lambda _msg: None))
-    return StrategyOutcome(result, problem, build_time)
+    say = progress or (lambda _msg: None)
+    if settings.adaptive:
+        return _solve_adaptive(car, track, settings, mode, friction, say)
+    result, problem, outcome, build_time = _solve(car, track, settings, mode, friction, say)
+    row = {**_stage_row(result, None), "iterations": int(result.iterations),
+           "solve_time": float(result.solve_time)}  # one row: all its solves
+    _attach_mesh(result, problem, outcome, track, None, [row])
+    return result, problem, outcome, build_time
+
+
+def _stage_row(result: Any, error: Any) -> dict:
+    """One row of the mesh-stage table of a result."""
+    return {"intervals": int(result.attrs.get("intervals", 0)),
+            "iterations": int(result.attrs.get("stage_iterations", result.iterations)),
+            "solve_time": float(result.attrs.get("stage_solve_time", result.solve_time)),
+            "lap_time": float(result.lap_time),
+            "estimated_error": float("nan") if error is None else float(error.total),
+            "converged": bool(result.converged)}
+
+
+def _attach_mesh(result: Any, problem: Any, outcome: Any, track: Any, accuracy: float | None,
+                 stages: list[dict], error: Any = None) -> Any:
+    """Store the final mesh, its error estimate and the mesh stages in ``result`` (arrays
+    ``mesh_edges``, ``interval_error``, ``stage_*``; attributes ``estimated_error``, and for an
+    accuracy-driven mesh ``accuracy`` and ``accuracy_met``)."""
+    from lsd_ocp import results
+    from lsd_ocp.ocp.mesh import interval_errors
+
+    if error is None and outcome is not None and outcome.lam_g is not None:
+        error = interval_errors(problem, outcome.v, outcome.lam_g, track)
+    V = results.Var
+    arr = result.arrays
+    arr["mesh_edges"] = V(np.asarray(problem.s_nodes, dtype=float), "m", ("mesh_node",),
+                          "interval edges of the final mesh")
+    if error is not None:
+        arr["interval_error"] = V(error.eta, "s", ("interval",),
+                                  "estimated lap-time error of each interval (ocp/mesh.py)")
+        stages[-1]["estimated_error"] = float(error.total)
+    units = {"intervals": "1", "iterations": "1", "solve_time": "s", "lap_time": "s",
+             "estimated_error": "s", "converged": "1"}
+    for k, unit in units.items():
+        data = np.array([row[k] for row in stages])
+        arr[f"stage_{k}"] = V(data.astype(np.int8) if k == "converged" else data, unit,
+                              ("mesh_stage",), f"{k.replace('_', ' ')} of each mesh stage")
+    est = float(error.total) if error is not None else float("nan")
+    result.attrs["estimated_error"] = est
+    result.attrs["mesh"] = "adaptive" if accuracy is not None else "uniform"
+    if accuracy is not None:
+        result.attrs["accuracy"] = float(accuracy)
+        result.attrs["accuracy_met"] = bool(est <= accuracy * result.lap_time)
+    return result
+
+
+def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: float,
+                    say: Callable[[str], None]) -> tuple:
+    """The error-controlled mesh (module docstring): ``(result, problem, outcome,
+    build_time)``."""
+    from lsd_ocp.config.ocp import AUTO_MESH_LEVELS
+    from lsd_ocp.ocp.guess import guess_from_mesh
+    from lsd_ocp.ocp.mesh import interval_errors, refine_edges
+    from lsd_ocp.ocp.problem import build_problem, mesh
+    from lsd_ocp.ocp.result import make_result
+    from lsd_ocp.ocp.solve import build_solver, solve
+    from lsd_ocp.ocp.warm import transfer_multipliers
+    from lsd_ocp.track import MAX_STEP_TURN
+
+    start = AUTO_MESH_LEVELS[bool(track.closed)][0]
+    first = settings.model_copy(update={"step": start, "mesh_sequence": [], "accuracy": None})
+    say(f"{mode}: error-controlled mesh to a relative lap-time accuracy of "
+        f"{settings.accuracy:g}, starting from {start:g} m")
+    res, prob, out, build = _solve(car, track, first, mode, friction, say)
+    first_attrs = {k: res.attrs[k] for k in ("derivatives", "threads", "guess", "guess_time",
+                                             "homotopy_steps") if k in res.attrs}
+    err = interval_errors(prob, out.v, out.lam_g, track)
+    stages = [_stage_row(res, err)]
+    stages[0]["iterations"] = int(res.iterations)  # the coarse stage with its warm starts
+    stages[0]["solve_time"] = float(res.solve_time)
+    total_iter, total_time = res.iterations, res.solve_time
+    backend = derivative_backend(settings)
+    expand = backend == "expand"
+    T_nom = prob.parameter("nominal_time")
+    failed = False
+    for stage in range(1, settings.mesh_stages + 1):
+        tol = settings.accuracy * res.lap_time
+        say(f"{mode}: mesh stage {stage - 1}: {prob.N} intervals, lap time {res.lap_time:.6f} s, "
+            f"estimated error {err.total:.3g} s (tolerance {tol:.3g} s)")
+        if not res.converged or err.total <= tol:
+            break
+        edges = refine_edges(prob.s_nodes, err.eta, tol, max_step=start,
+                             kappa=track.kappa_at, max_turn=MAX_STEP_TURN)
+        s_nodes, s_c, _ = mesh(track, settings, edges)
+        guess = guess_from_mesh(prob, out.v, s_nodes, s_c, res.lap_time)
+        t0 = time.perf_counter()
+        nprob = build_problem(prob.model, track, settings, guess, friction=friction, edges=edges)
+        nprob.set_parameters(nominal_time=T_nom)  # one objective scale for every stage
+        _, solver_build = build_solver(nprob, settings.ipopt, expand=expand, warm=True)
+        build += time.perf_counter() - t0
+        lam_x, lam_g = transfer_multipliers(prob, out.lam_x, out.lam_g, nprob)
+        nout = solve(nprob, settings.ipopt, x0=nprob.x0, lam_x0=lam_x, lam_g0=lam_g,
+                     expand=expand, warm=True)
+        iters, stime = nout.iterations, nout.solve_time
+        if not nout.converged:
+            failed = True
+            say(f"{mode}: the warm start did not converge ({nout.status}); solving again "
+                "from the same point with IPOPT's default start")
+            nout = solve(nprob, settings.ipopt, x0=nprob.x0, expand=expand)
+            iters, stime = iters + nout.iterations, stime + nout.solve_time
+        total_iter += iters
+        total_time += stime
+        say(f"{mode}: mesh stage {stage} ({nprob.N} intervals): {nout.status}, {iters} "
+            f"iterations, {stime:.1f} s")
+        attrs = {**first_attrs, "build_time": build, "solver_build_time": solver_build,
+                 "warm_start": f"mesh stage {stage - 1}", "stage_iterations": iters,
+                 "stage_solve_time": stime, "warm_start_failed": failed,
+                 **{f"ipopt_{k}": v for k, v in nout.stats.items()
+                    if k.startswith(("t_wall_", "n_call_"))}}
+        res = make_result(nprob, nout.v, {
+            "converged": nout.converged, "status": nout.status, "iterations": total_iter,
+            "solve_time": total_time, "attrs": attrs}, track)
+        prob, out = nprob, nout
+        err = interval_errors(prob, out.v, out.lam_g, track)
+        stages.append(_stage_row(res, err))
+    met = err.total <= settings.accuracy * res.lap_time
+    if res.converged and not met:
+        say(f"{mode}: the estimated lap-time error {err.total:.3g} s is still above the "
+            f"tolerance after {settings.mesh_stages} refined meshes (mesh_stages)")
+    _attach_mesh(res, prob, out, track, settings.accuracy, stages, err)
+    res.attrs["mesh_stages"] = len(stages)
+    return res, prob, out, build
 
 
 def _solution_key(car: Any, track: Any, settings: Any, mode: str, friction: float) -> tuple:

@@ -12,7 +12,8 @@ The mapping treats the multipliers as samples of continuous densities.  With the
 ``g = dZ/ds - f`` (scaled states) at collocation point ``j`` of an interval of length ``h``,
 the defect multiplier approximates ``h B_j p(s)`` with the costate ``p(s)``; the path
 multipliers and the bound multipliers of the collocation states and of the per-interval rates
-carry the same factor ``h`` (quadrature weight), while the continuity multipliers approximate
+carry the same factor ``h`` (quadrature weight; ``h_k`` of each interval on a
+non-uniform mesh), while the continuity multipliers approximate
 ``p`` at the nodes and the boundary multipliers are point values.  Densities are interpolated
 linearly in ``s`` (periodically on a closed circuit) and multiplied back by the target's
 weights.  States are matched by name; the exactly locked axle's speed ``omega34``
@@ -73,6 +74,14 @@ def _interp(s_src: np.ndarray, vals: np.ndarray, s_dst: np.ndarray,
     return np.vstack([np.interp(s_dst, s_sorted, row, period=period) for row in v])
 
 
+def _steps(problem: Any) -> np.ndarray:
+    """(N,) interval lengths [m] of a problem (``steps``; the scalar ``h`` of a uniform one)."""
+    steps = getattr(problem, "steps", None)
+    if steps is not None and np.size(steps) == problem.N:
+        return np.asarray(steps, dtype=float)
+    return np.full(problem.N, float(problem.h))
+
+
 def transfer_multipliers(src: Any, lam_x: np.ndarray, lam_g: np.ndarray,
                          dst: Any) -> tuple[np.ndarray, np.ndarray]:
     """Multipliers of a solve of ``src`` mapped onto problem ``dst`` (module docstring).
@@ -103,11 +112,12 @@ def transfer_multipliers(src: Any, lam_x: np.ndarray, lam_g: np.ndarray,
     sc_s, sc_d = src.s_colloc.ravel(), dst.s_colloc.ravel()
     mid_s = 0.5 * (src.s_nodes[1:] + src.s_nodes[:-1])
     mid_d = 0.5 * (dst.s_nodes[1:] + dst.s_nodes[:-1])
+    h_s, h_d = _steps(src), _steps(dst)  # (N,) interval lengths: any (non-uniform) meshes
 
     def colloc_density(block: np.ndarray) -> np.ndarray:
         """(rows, N_dst d) target values from a source (rows, N_src d) block."""
-        dens = block / (src.h * wq_s)[None, :]
-        return _interp(sc_s, dens, sc_d, period) * (dst.h * wq_d)[None, :]
+        dens = block / (np.repeat(h_s, d) * wq_s)[None, :]
+        return _interp(sc_s, dens, sc_d, period) * (np.repeat(h_d, d) * wq_d)[None, :]
 
     # constraint multipliers
     gs, gd = src.g_blocks, dst.g_blocks
@@ -135,7 +145,7 @@ def transfer_multipliers(src: Any, lam_x: np.ndarray, lam_g: np.ndarray,
     xw = _remap(lx[i1:].reshape(ms.n_w, Ns, order="F"), wmap)
     out_xn = _interp(src.s_nodes, xn, dst.s_nodes, None)
     out_xc = colloc_density(xc)
-    out_xw = _interp(mid_s, xw / src.h, mid_d, period) * dst.h
+    out_xw = _interp(mid_s, xw / h_s[None, :], mid_d, period) * h_d[None, :]
     out_x = np.concatenate([out_xn.ravel(order="F"), out_xc.ravel(order="F"),
                             out_xw.ravel(order="F")])
     # a multiplier may only push against a bound the target has at the same side

@@ -1,0 +1,217 @@
+"""Error-controlled mesh of the transient OCP (issue 18): error estimate and refinement.
+
+The collocation solution is a piecewise polynomial ``Z(s)`` (degree ``d`` on each interval,
+through the node and the ``d`` collocation points) with the rate controls ``w_k`` constant on
+each interval.  It satisfies the dynamics exactly at the collocation points only; between
+them its residual ``r(s) = Z'(s) - f(Z(s), w_k, kappa(s)) / z_scale`` (scaled states per
+metre) is what the mesh leaves unresolved, and likewise the path constraints (power, track
+edges) are imposed at the collocation points only.
+
+:func:`interval_errors` turns this into an estimated **lap-time error per interval**, by the
+first-order sensitivity of the optimal lap time to a perturbation of the dynamics and of the
+path constraints (dual-weighted residual; Becker & Rannacher; cf. Betts, *Practical Methods
+for Optimal Control*, Sec 4.7 and Patterson & Rao's GPOPS-II, which use the same residual
+without the dual weights):
+
+* the defect multipliers of interval ``k`` sum to ``h_k`` times the mean costate ``p_k`` of the
+  scaled states (the density of :mod:`lsd_ocp.ocp.warm`), the path multipliers likewise to
+  ``h_k mu_k``;
+* ``eta_k = T_nom (sum_i |p_ik| int_k |r_i| ds + sum_c |mu_ck| int_k max(0, c - c_max) ds)
+  + |t_k^(test) - t_k|``, the integrals by the ``d + 1``-point Gauss-Legendre rule on the
+  interval (points that lie between the Radau points), the last term the difference of the
+  interval's time ``int Sf ds`` by that rule and by the collocation quadrature;
+* the estimated lap-time error is ``sum_k eta_k`` (absolute values: an upper estimate).
+
+:func:`refine_edges` splits every interval whose estimate exceeds its share of the tolerance
+(the share proportional to its length) into up to :data:`MAX_SPLIT` equal parts, assuming
+``eta ~ h^ORDER``, and merges neighbouring pairs whose estimate is far below theirs
+(:data:`MERGE_FRACTION`), within the coarsest step; the mesh becomes non-uniform in ``s``.
+Nothing is solved here (:func:`lsd_ocp.ocp.strategy.solve_lap` drives the stages).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["MAX_SPLIT", "MERGE_FRACTION", "ORDER", "MeshError", "interval_errors",
+           "refine_edges"]
+
+#: Assumed order of the interval estimate in the step, ``eta_k ~ h_k^ORDER`` (a smooth
+#: solution gives ``d + 1``; corners, active constraints and the clutch's stick-slip kinks
+#: less, so 3 is the conservative choice for degree 3).
+ORDER = 3.0
+
+#: At most this many parts per interval and stage.
+MAX_SPLIT = 4
+
+#: A pair of intervals is merged when their estimate, times ``2^(ORDER - 1)``, is below this
+#: fraction of their share of the tolerance.
+MERGE_FRACTION = 0.05
+
+#: Share of the tolerance the refined mesh aims at (a margin for the estimate's scatter).
+SAFETY = 0.5
+
+
+@dataclass(frozen=True)
+class MeshError:
+    """Estimated lap-time error of one solution (:func:`interval_errors`).
+
+    Attributes
+    ----------
+    edges : numpy.ndarray
+        (N+1,) interval edges [m].
+    eta : numpy.ndarray
+        (N,) estimated lap-time error of each interval [s].
+    total : float
+        Estimated lap-time error ``sum(eta)`` [s].
+    dynamics, path, quadrature : numpy.ndarray
+        (N,) the parts of ``eta`` [s]: costate-weighted dynamics residual, multiplier-weighted
+        path-constraint violation between the collocation points, time quadrature.
+    """
+
+    edges: np.ndarray
+    eta: np.ndarray
+    total: float
+    dynamics: np.ndarray
+    path: np.ndarray
+    quadrature: np.ndarray
+
+
+def _lagrange(nodes: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Values and derivatives (len(x), len(nodes)) of the Lagrange basis through ``nodes``."""
+    n = nodes.size
+    V = np.zeros((x.size, n))
+    dV = np.zeros((x.size, n))
+    for r in range(n):
+        others = np.delete(nodes, r)
+        c = np.poly(others) / np.prod(nodes[r] - others)
+        V[:, r] = np.polyval(c, x)
+        dV[:, r] = np.polyval(np.polyder(c), x)
+    return V, dV
+
+
+def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) -> MeshError:
+    """Estimated lap-time error of each interval of a solution (module docstring).
+
+    Parameters
+    ----------
+    problem : OcpProblem
+        The solved problem (any mesh).
+    v, lam_g : numpy.ndarray
+        Its solution (scaled decision vector) and constraint multipliers (IPOPT's ``lam_g``).
+    track : Track
+        The track (curvature and widths between the collocation points).
+
+    Returns
+    -------
+    MeshError
+    """
+    model = problem.model
+    col = problem.colloc
+    d, N, nz = col.degree, problem.N, model.n_z
+    edges = np.asarray(problem.s_nodes, dtype=float)
+    h = np.diff(edges)
+    zs = model.z_scale[:, None]
+    Zn, Zc, W = (np.array(a, dtype=float) for a in problem.unpack(v))
+    # test points: the (d+1)-point Gauss-Legendre rule on [0, 1], between the Radau points
+    sig, om = np.polynomial.legendre.leggauss(d + 1)
+    sig, om = 0.5 * (sig + 1.0), 0.5 * om
+    M = sig.size
+    V, dV = _lagrange(np.r_[0.0, col.tau], sig)  # (M, d+1)
+    Zs = np.concatenate([(Zn[:, :N] / zs)[:, :, None],
+                         (Zc / zs).reshape(nz, N, d)], axis=2)  # (nz, N, d+1) scaled
+    Zt = np.einsum("knr,mr->knm", Zs, V)  # values at the test points
+    dZt = np.einsum("knr,mr->knm", Zs, dV) / h[None, :, None]  # d/ds
+    s_t = (edges[:-1, None] + h[:, None] * sig[None, :]).ravel()  # (N M,) interval-major
+    Wt = np.repeat(W, M, axis=1)
+    out = model.rhs.map(N * M)((Zt * zs[:, :, None]).reshape(nz, N * M), Wt,
+                               track.kappa_at(s_t)[None, :], problem.model_parameters)
+    f, Sf, path = (np.array(o, dtype=float) for o in out)
+    res = np.abs(dZt.reshape(nz, N * M) - f / zs).reshape(nz, N, M)
+    int_res = h[None, :] * (res @ om)  # (nz, N): int |r| ds per interval
+    lg = np.asarray(lam_g, dtype=float)
+    defect = lg[problem.g_blocks["defect"]].reshape(nz, N, d, order="F")
+    p_mean = np.abs(defect.sum(axis=2)) / h[None, :]  # |mean costate| per interval
+    T_nom = float(problem.parameter("nominal_time"))
+    dyn = T_nom * np.sum(p_mean * int_res, axis=0)
+    # path constraints between the collocation points
+    n_path = path.shape[0]
+    lam_p = lg[problem.g_blocks["path"]].reshape(n_path, N, d, order="F")
+    mu_mean = np.abs(lam_p.sum(axis=2)) / h[None, :]
+    wl, wr = track.width_left_at(s_t), track.width_right_at(s_t)
+    viol = np.zeros_like(path)
+    viol[0] = np.maximum(path[0] - 1.0, 0.0)
+    for c in range(1, n_path):
+        viol[c] = np.maximum(path[c] - wr, 0.0) + np.maximum(-wl - path[c], 0.0)
+    int_viol = h[None, :] * (viol.reshape(n_path, N, M) @ om)
+    pth = T_nom * np.sum(mu_mean * int_viol, axis=0)
+    # time of each interval by the test rule and by the collocation quadrature
+    Sf_c = np.array(model.rhs.map(N * d)(
+        Zc, np.repeat(W, d, axis=1), track.kappa_at(problem.s_colloc.ravel())[None, :],
+        problem.model_parameters)[1], dtype=float).reshape(N, d)
+    quad = np.abs(h * (Sf.reshape(N, M) @ om) - h * (Sf_c @ col.B))
+    eta = dyn + pth + quad
+    return MeshError(edges=edges, eta=eta, total=float(eta.sum()), dynamics=dyn, path=pth,
+                     quadrature=quad)
+
+
+def refine_edges(edges: np.ndarray, eta: np.ndarray, tolerance: float, *,
+                 max_step: float, kappa: Any = None, max_turn: float | None = None
+                 ) -> np.ndarray:
+    """The next mesh: intervals split where their estimate exceeds their share of the
+    tolerance, pairs merged where far below (module docstring).
+
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        (N+1,) current interval edges [m].
+    eta : numpy.ndarray
+        (N,) estimated lap-time error of each interval [s] (:func:`interval_errors`).
+    tolerance : float
+        Lap-time tolerance [s] (``accuracy`` times the lap time).
+    max_step : float
+        No merged interval longer than this [m] (the coarsest mesh's step).
+    kappa : callable, optional
+        Curvature ``kappa(s)`` [1/m]; with ``max_turn`` [rad], an interval that turns the
+        heading by more (``max |kappa| h``) is split as well.
+
+    Returns
+    -------
+    numpy.ndarray
+        The new edges (N'+1,), the old ones that stay plus the split points.
+    """
+    edges = np.asarray(edges, dtype=float)
+    eta = np.asarray(eta, dtype=float)
+    h = np.diff(edges)
+    L = float(edges[-1] - edges[0])
+    share = SAFETY * tolerance * h / L
+    ratio = eta / share
+    parts = np.where(ratio > 1.0,
+                     np.ceil(np.maximum(ratio, 1.0) ** (1.0 / (ORDER - 1.0)) - 1e-12), 1.0)
+    if kappa is not None and max_turn is not None:
+        probe = edges[:-1, None] + h[:, None] * np.linspace(0.0, 1.0, 5)[None, :]
+        turn = np.max(np.abs(kappa(probe.ravel())).reshape(probe.shape), axis=1) * h
+        parts = np.maximum(parts, np.ceil(turn / max_turn - 1e-12))
+    parts = np.clip(parts, 1, MAX_SPLIT).astype(int)
+    out = [edges[0]]
+    k, N = 0, h.size
+    grow = 2.0 ** (ORDER - 1.0)
+    while k < N:
+        if (k + 1 < N and parts[k] == 1 and parts[k + 1] == 1
+                and grow * (eta[k] + eta[k + 1]) <= MERGE_FRACTION * (share[k] + share[k + 1])
+                and h[k] + h[k + 1] <= max_step * (1.0 + 1e-9)
+                and N - (k + 1) >= 1):
+            out.append(edges[k + 2])
+            k += 2
+            continue
+        n = parts[k]
+        out.extend(edges[k] + h[k] * np.arange(1, n + 1) / n)
+        k += 1
+    new = np.asarray(out)
+    new[-1] = edges[-1]
+    if new.size < 3:  # at least two intervals
+        new = np.array([edges[0], 0.5 * (edges[0] + edges[-1]), edges[-1]])
+    return new
