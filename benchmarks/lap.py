@@ -1,16 +1,22 @@
-"""Transient minimum-time benchmark (issue 5): build time, solve time, IPOPT iterations, NLP
-size, peak RSS and IPOPT's function-evaluation timings.
+"""Transient minimum-time benchmark (issues 5 and 18): wall time (build included), IPOPT
+iterations per mesh stage, NLP size, peak RSS, lap time, the estimated lap-time error of the
+error-controlled mesh and, with ``--reference``, its true error.
 
-Cases: ``bend`` (90-degree bend, optimal LSD, 0.5 m mesh) and ``brands`` (Brands Hatch GP,
-optimal LSD, 3 m mesh, periodic); ``all`` runs these two.  Each case runs in its own process so
-that the peak RSS is that case's.  Targets (issue 5): bend <= 10 s; Brands Hatch <= 60 s and
-<= 1 GB on 2 cores.  Two more circuits, with the same settings, show that laps converge
-without per-track tuning: ``norisring`` (2.3 km, the length of the peer's lap in issue 5) and
-``spielberg`` (4.3 km).
+Cases: the tracks of ``tracks/`` (``bend`` the 90-degree bend and ``lane`` the lane change,
+open; ``brands``, ``norisring``, ``spielberg``, ``oschersleben``, ``montreal``, closed
+circuits), each solved with the track's defaults: the mesh chosen by ``transient.accuracy``
+(1e-4 of the lap time) unless ``--step`` fixes a uniform one.  ``all`` runs every case, each in
+its own process so that the peak RSS is that case's.
 
-Run: ``python benchmarks/lap.py [bend|brands|norisring|spielberg|all] [--mode optimal] [--step M]
-[--derivatives auto|jit|virtual|expand] [--sequence 2.0 ...] [--degree 3]``
-(prints figures; no assertions).
+``--reference`` then solves the case once more, in the same process and after its figures are
+printed (so the RSS and wall time above are the adaptive lap's), on a fine uniform mesh: half
+the default step (0.25 m open, 1.5 m closed), degree 3, and prints the adaptive lap's true
+error against it.  Targets (issue 18, this 2-core machine, quiet): Brands Hatch optimal
+within 1e-4 of the reference, wall <= 60 s, <= 1 GB; the bend <= 10 s with the JIT objects
+cached; every circuit <= 300 IPOPT iterations in all stages together.
+
+Run: ``python benchmarks/lap.py [CASE|all] [--mode optimal] [--accuracy 1e-4] [--step M]
+[--degree 3] [--reference]`` (prints figures; no assertions).
 """
 
 from __future__ import annotations
@@ -25,70 +31,89 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from _util import ROOT, peak_rss_mib
 
-CASES = {"bend": ("bend_90", 0.5), "brands": ("brands_hatch", 3.0),
-         "norisring": ("norisring", 3.0), "spielberg": ("spielberg", 3.0)}
-ALL = ("bend", "brands")
+CASES = {"bend": "bend_90", "lane": "lane_change", "brands": "brands_hatch",
+         "norisring": "norisring", "spielberg": "spielberg", "oschersleben": "oschersleben",
+         "montreal": "montreal"}
 
 
-def run_case(name: str, mode: str, step: float | None, derivatives: str,
-             sequence: list[float] | str, degree: int = 3) -> None:
+def _settings(args: argparse.Namespace) -> dict:
+    st: dict = {"degree": args.degree}
+    if args.step:
+        st["step"] = args.step
+    else:
+        st["accuracy"] = args.accuracy
+    return st
+
+
+def run_case(name: str, args: argparse.Namespace) -> None:
     """Solve one case in this process and print its figures."""
-    from lsd_ocp.config.ocp import TransientSettings
-    from lsd_ocp.config.track_file import load_lap_config
-    from lsd_ocp.ocp.strategy import solve_lap as solve_transient
+    import numpy as np
 
-    track_name, default_step = CASES[name]
-    step = step or default_step
-    t0 = time.perf_counter()
-    cfg, _ = load_lap_config(ROOT / "tracks" / f"{track_name}.yaml")
-    track = cfg.source.build(cfg.name)
-    st = TransientSettings(step=step, derivatives=derivatives, mesh_sequence=sequence,
-                           degree=degree)
+    import lsd_ocp
+
+    path = ROOT / "tracks" / f"{CASES[name]}.yaml"
     msgs: list[str] = []
-    res, prob, build = solve_transient(cfg.vehicle, track, st, mode=mode, friction=cfg.friction,
-                                       progress=msgs.append)
+    t0 = time.perf_counter()
+    lap = lsd_ocp.min_time_lap(path, diff=args.mode, settings=_settings(args),
+                               progress=msgs.append)
     wall = time.perf_counter() - t0
-    a = res.attrs
-    print(f"{name}: {track.length:.0f} m, {mode} LSD, {prob.colloc.scheme}-{prob.colloc.degree} "
-          f"at {prob.h:.2f} m ({prob.N} intervals), derivatives {a['derivatives']}, "
-          f"mesh sequence {st.coarse_steps(bool(track.closed)) or 'none'} ({sequence!r})")
-    print(f"  NLP: {prob.n_variables} variables, {prob.n_constraints} constraints")
-    print(f"  status {res.ipopt_status}, {res.iterations} IPOPT iterations, "
-          f"time {res.lap_time:.3f} s (guess: {a['guess']})")
-    print(f"  build {build:.1f} s (solver {a['solver_build_time']:.1f} s), "
-          f"solve {res.solve_time:.1f} s, wall {wall:.1f} s, peak RSS {peak_rss_mib():.0f} MiB")
-    ev = {k.removeprefix("ipopt_t_wall_"): v for k, v in a.items()
-          if k.startswith("ipopt_t_wall_") and v > 0}
-    print("  last solve, function evaluations [s]: "
-          + ", ".join(f"{k} {v:.2f}" for k, v in sorted(ev.items())))
+    rss = peak_rss_mib()
+    st = lap.mesh_stages
+    h = np.diff(lap["mesh_edges"])
+    print(f"{name}: {lap.track.geometry.length:.0f} m, {args.mode} LSD, degree {args.degree}, "
+          + (f"uniform {args.step:g} m" if args.step else f"accuracy {args.accuracy:g}"))
+    print(f"  final mesh: {h.size} intervals, {h.min():.2f}-{h.max():.2f} m; NLP "
+          f"{lap.n_variables} variables x {lap.n_constraints} constraints")
+    print(f"  status {lap.ipopt_status}, converged {lap.converged}, accuracy met "
+          f"{lap.accuracy_met}, lap time {lap.lap_time:.6f} s, estimated error "
+          f"{lap.estimated_error:.2e} s")
+    print(f"  iterations {lap.iterations} (all stages), wall {wall:.1f} s (build "
+          f"{lap.build_time:.1f} s, solve {lap.solve_time:.1f} s), peak RSS {rss:.0f} MiB")
+    print("  stages: intervals / iterations / solve s / lap time s / estimated error s")
+    for i in range(st["intervals"].size):
+        print(f"    {i}: {int(st['intervals'][i]):6d} {int(st['iterations'][i]):5d} "
+              f"{st['solve_time'][i]:7.1f} {st['lap_time'][i]:12.6f} "
+              f"{st['estimated_error'][i]:9.2e}")
     for m in msgs:
         print(f"  | {m}")
+    if args.reference:
+        closed = bool(lap.track.geometry.closed)
+        ref_step = 1.5 if closed else 0.25
+        t1 = time.perf_counter()
+        ref = lsd_ocp.min_time_lap(path, diff=args.mode,
+                                   settings={"step": ref_step, "degree": 3})
+        true = abs(lap.lap_time - ref.lap_time)
+        print(f"  reference: uniform {ref_step:g} m, degree 3: {ref.lap_time:.6f} s "
+              f"({ref.ipopt_status}, {ref.iterations} iterations, "
+              f"{time.perf_counter() - t1:.1f} s); true error {true:.2e} s = "
+              f"{true / ref.lap_time:.1e} of the lap (estimated {lap.estimated_error:.2e} s, "
+              f"true / estimated {true / max(lap.estimated_error, 1e-300):.2f})")
+    sys.stdout.flush()
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("case", nargs="?", default="all", choices=[*CASES, "all"])
     ap.add_argument("--mode", default="optimal", choices=["open", "locked", "optimal"])
-    ap.add_argument("--step", type=float, default=None, help="mesh step [m] (default per case)")
-    ap.add_argument("--derivatives", default="auto", choices=["auto", "jit", "virtual", "expand"])
-    ap.add_argument("--sequence", type=float, nargs="*", default=None,
-                    help="coarser mesh steps solved first [m] (default: the settings' 'auto'; "
-                    "no value: solve on the step directly)")
-    ap.add_argument("--degree", type=int, default=3,
-                    help="collocation degree (default 3, the settings' default)")
+    ap.add_argument("--accuracy", type=float, default=1e-4,
+                    help="relative lap-time tolerance of the mesh (default 1e-4)")
+    ap.add_argument("--step", type=float, default=None,
+                    help="a fixed uniform mesh step [m] instead of the accuracy")
+    ap.add_argument("--degree", type=int, default=3, help="collocation degree (default 3)")
+    ap.add_argument("--reference", action="store_true",
+                    help="also solve on the fine uniform mesh and print the true error")
     ap.add_argument("--inproc", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case != "all" and args.inproc:
-        seq = "auto" if args.sequence is None else args.sequence
-        run_case(args.case, args.mode, args.step, args.derivatives, seq, args.degree)
+        run_case(args.case, args)
         return
-    for case in ALL if args.case == "all" else [args.case]:
-        cmd = [sys.executable, __file__, case, "--mode", args.mode, "--inproc",
-               "--derivatives", args.derivatives, "--degree", str(args.degree)]
-        if args.sequence is not None:
-            cmd += ["--sequence", *map(str, args.sequence)]  # an empty list stays empty
+    for case in CASES if args.case == "all" else [args.case]:
+        cmd = [sys.executable, __file__, case, "--inproc", "--mode", args.mode,
+               "--accuracy", str(args.accuracy), "--degree", str(args.degree)]
         if args.step:
             cmd += ["--step", str(args.step)]
+        if args.reference:
+            cmd.append("--reference")
         subprocess.run(cmd, check=False)
 
 

@@ -13,6 +13,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import yaml
@@ -21,46 +23,58 @@ from conftest import ROOT
 
 import lsd_ocp
 from lsd_ocp.cli import main
-from lsd_ocp.ocp.mesh import MAX_SPLIT, MERGE_FRACTION, ORDER, SAFETY, refine_edges
+from lsd_ocp.ocp.mesh import MARK_FRACTION, MAX_SPLIT, MERGE_FRACTION, ORDER, refine_edges
 
 BEND = ROOT / "tracks" / "bend_90.yaml"
 
 
 # ---------------------------------------------------------------- refine_edges (no solve)
 
-def test_refine_splits_only_where_the_estimate_exceeds_its_share():
+def test_refine_marks_the_smallest_set_holding_the_mark_fraction():
     edges = np.linspace(0.0, 100.0, 11)  # ten 10 m intervals
-    tol = 1e-3
-    share = SAFETY * tol * 10.0 / 100.0
-    eta = np.full(10, 0.5 * share)  # all below their share: nothing split
-    eta[3] = 2.0 ** (ORDER - 1.0) * share * 1.01  # needs 3 parts (2 would just miss)
-    eta[7] = 1e6 * share  # capped at MAX_SPLIT
-    new = refine_edges(edges, eta, tol, max_step=10.0)
+    eta = np.array([1.0, 1.0, 1.0, 30.0, 1.0, 1.0, 1.0, 3.75, 1.0, 1.0])
+    new = refine_edges(edges, eta, max_step=10.0)
     h = np.diff(new)
     assert new[0] == 0.0 and new[-1] == 100.0 and np.all(h > 0)
-    assert np.sum(np.isclose(h, 10.0 / 3.0)) == 3
-    assert np.sum(np.isclose(h, 10.0 / MAX_SPLIT)) == MAX_SPLIT
-    assert new.size - 1 == 10 - 2 + 3 + MAX_SPLIT
-    # the old edges all stay (none merged: the others are at half their share)
-    assert np.all(np.isin(edges, new))
+    # 30 alone is 30/42 > MARK_FRACTION of the sum: only interval 3 is split, in 2 parts
+    assert 30.0 / eta.sum() >= MARK_FRACTION
+    assert np.allclose(new[(new > 30.0) & (new < 40.0)], 35.0)
+    assert new.size - 1 == 11
+    # with the 30 lowered, 3.75 joins it; 8x its indicator gives 2 * 8^(1/ORDER) = 4 parts
+    eta[3] = 8.0
+    new = refine_edges(edges, eta, max_step=10.0)
+    cum = np.cumsum(np.sort(eta)[::-1])
+    n_mark = int(np.searchsorted(cum, MARK_FRACTION * eta.sum()) + 1)
+    assert n_mark >= 2
+    parts = np.array([np.sum((new > a + 1e-9) & (new < b - 1e-9)) + 1  # per old interval
+                      for a, b in itertools.pairwise(edges)])
+    marked = np.argsort(-eta, kind="stable")[:n_mark]
+    floor = eta[marked].min()
+    expect = np.ones(10, dtype=int)
+    expect[marked] = np.clip(np.ceil(2.0 * (eta[marked] / floor) ** (1.0 / ORDER) - 1e-12),
+                             1, MAX_SPLIT).astype(int)
+    np.testing.assert_array_equal(parts, expect)
+    assert np.all(np.isin(edges, new))  # nothing merged: no indicator is far below the mean
 
 
-def test_refine_merges_pairs_far_below_their_share_within_the_coarsest_step():
+def test_refine_merges_pairs_far_below_the_mean_within_the_coarsest_step():
     edges = np.linspace(0.0, 100.0, 21)  # twenty 5 m intervals
-    tol = 1e-3
-    share = SAFETY * tol * 5.0 / 100.0
-    tiny = 0.1 * MERGE_FRACTION * share / 2.0 ** (ORDER - 1.0)
-    new = refine_edges(edges, np.full(20, tiny), tol, max_step=10.0)
-    assert np.allclose(np.diff(new), 10.0)  # pairs merged, never past max_step
-    again = refine_edges(new, np.full(10, tiny), tol, max_step=10.0)
-    assert np.allclose(again, new)
+    eta = np.full(20, 1e-9)
+    eta[0] = 1.0  # the mean is 0.05; the others are far below MERGE_FRACTION of it
+    assert 2e-9 < MERGE_FRACTION * eta.mean()
+    new = refine_edges(edges, eta, max_step=10.0)
+    h = np.diff(new)
+    assert np.allclose(h[:2], 2.5)  # the first interval split
+    # the other 19 merged in pairs, never past max_step; the odd one out stays
+    assert np.allclose(h[2:-1], 10.0) and h[-1] == pytest.approx(5.0)
+    assert new[-1] == 100.0
 
 
 def test_refine_splits_where_the_heading_turns_too_much():
     edges = np.linspace(0.0, 100.0, 11)
     eta = np.zeros(10)
     kappa = lambda s: np.where((s > 40.0) & (s < 50.0), 0.05, 0.0)  # noqa: E731
-    new = refine_edges(edges, eta, 1e-3, max_step=10.0, kappa=kappa, max_turn=0.2)
+    new = refine_edges(edges, eta, max_step=10.0, kappa=kappa, max_turn=0.2)
     h = np.diff(new)
     inside = (new[:-1] >= 40.0 - 1e-9) & (new[1:] <= 50.0 + 1e-9)
     assert np.all(0.05 * h[inside] <= 0.2 + 1e-12)
@@ -71,25 +85,29 @@ def test_refine_splits_where_the_heading_turns_too_much():
 
 @pytest.fixture(scope="module")
 def locked_laps():
-    """The locked bend at 8 and 4 m (uniform), adaptive to 1e-3, and on a fine 0.5 m mesh."""
+    """The locked bend at 4 and 2 m (uniform), adaptive to 1e-4, and on a fine 0.5 m mesh."""
     run = lambda settings: lsd_ocp.min_time_lap(BEND, diff="locked", settings=settings)  # noqa: E731
-    return {"8": run({"step": 8.0, "mesh_sequence": []}),
-            "4": run({"step": 4.0, "mesh_sequence": []}),
-            "adaptive": run({"accuracy": 1e-3}),
+    return {"4": run({"step": 4.0, "mesh_sequence": []}),
+            "2": run({"step": 2.0, "mesh_sequence": [4.0]}),
+            "adaptive": run({"accuracy": 1e-4}),
             "fine": run({"step": 0.5, "mesh_sequence": [2.0]})}
 
 
-def test_the_estimate_falls_with_the_step_at_the_assumed_order(locked_laps):
-    e8, e4 = locked_laps["8"].estimated_error, locked_laps["4"].estimated_error
-    assert np.isfinite(e8) and np.isfinite(e4) and e8 > 0
-    assert e8 / e4 >= 2.0 ** (ORDER - 1.0)
+def test_the_estimate_of_a_uniform_mesh_is_the_size_of_its_true_error(locked_laps):
+    fine = locked_laps["fine"].lap_time
+    for key in ("4", "2"):
+        lap = locked_laps[key]
+        true = abs(lap.lap_time - fine)
+        assert np.isfinite(lap.estimated_error) and lap.estimated_error > 0
+        assert true <= 3.0 * lap.estimated_error, key
+        assert lap.estimated_error <= 10.0 * true + 1e-5, key  # not a loose bound
 
 
 def test_adaptive_lap_agrees_with_the_fine_mesh_and_its_estimate_bounds_the_error(locked_laps):
     ad, fine = locked_laps["adaptive"], locked_laps["fine"]
     assert ad.converged and fine.converged and ad.accuracy_met is True
     true_error = abs(ad.lap_time - fine.lap_time)
-    tol = 1e-3 * fine.lap_time
+    tol = 1e-4 * fine.lap_time
     assert true_error <= tol  # adaptive and fine fixed mesh agree within the tolerance
     assert true_error <= 3.0 * ad.estimated_error  # issue 18 item 2
     assert ad.estimated_error <= tol
@@ -101,20 +119,22 @@ def test_adaptive_lap_agrees_with_the_fine_mesh_and_its_estimate_bounds_the_erro
     st = ad.mesh_stages
     assert st["intervals"][-1] == h.size and st["lap_time"][-1] == pytest.approx(ad.lap_time)
     assert int(st["iterations"].sum()) == ad.iterations
-    assert np.all(np.diff(st["estimated_error"]) < 0)  # every refinement lowered it
+    assert st["intervals"].size >= 2  # a first mesh is never accepted
+    assert st["estimated_error"][-1] == pytest.approx(ad.estimated_error)
 
 
-def test_the_estimate_sums_the_interval_errors(locked_laps):
-    lap = locked_laps["4"]
+def test_the_interval_indicators_bound_the_estimate(locked_laps):
+    lap = locked_laps["4"]  # a fixed mesh: the estimate is the mesh's own
     eta = lap["interval_error"]
     assert eta.size == np.diff(lap["mesh_edges"]).size and np.all(eta >= 0)
-    assert eta.sum() == pytest.approx(lap.estimated_error, rel=1e-12)
+    # |sum e_k| + sum c_k <= sum (|e_k| + c_k): the indicators bound the estimate
+    assert lap.estimated_error <= eta.sum() * (1.0 + 1e-12)
 
 
 def test_mesh_and_stages_round_trip_through_hdf5(locked_laps, tmp_path):
     lap = locked_laps["adaptive"]
     back = lsd_ocp.load(lap.to_hdf5(tmp_path / "bend.h5"))
-    assert back.accuracy_met is True and back.accuracy == pytest.approx(1e-3)
+    assert back.accuracy_met is True and back.accuracy == pytest.approx(1e-4)
     assert back.estimated_error == pytest.approx(lap.estimated_error)
     np.testing.assert_array_equal(back["mesh_edges"], lap["mesh_edges"])
     for k, v in lap.mesh_stages.items():

@@ -7,26 +7,36 @@ them its residual ``r(s) = Z'(s) - f(Z(s), w_k, kappa(s)) / z_scale`` (scaled st
 metre) is what the mesh leaves unresolved, and likewise the path constraints (power, track
 edges) are imposed at the collocation points only.
 
-:func:`interval_errors` turns this into an estimated **lap-time error per interval**, by the
-first-order sensitivity of the optimal lap time to a perturbation of the dynamics and of the
-path constraints (dual-weighted residual; Becker & Rannacher; cf. Betts, *Practical Methods
-for Optimal Control*, Sec 4.7 and Patterson & Rao's GPOPS-II, which use the same residual
-without the dual weights):
+:func:`interval_errors` turns this into an estimated **lap-time error**, by the first-order
+sensitivity of the optimal lap time to a perturbation of the dynamics (the dual-weighted
+residual; Becker & Rannacher; cf. Betts, *Practical Methods for Optimal Control*, Sec 4.7 and
+Patterson & Rao's GPOPS-II, which use the same residual without the dual weights):
 
-* the defect multipliers of interval ``k`` sum to ``h_k`` times the mean costate ``p_k`` of the
-  scaled states (the density of :mod:`lsd_ocp.ocp.warm`), the path multipliers likewise to
-  ``h_k mu_k``;
-* ``eta_k = T_nom (sum_i |p_ik| int_k |r_i| ds + sum_c |mu_ck| int_k max(0, c - c_max) ds)
-  + |t_k^(test) - t_k|``, the integrals by the ``d + 1``-point Gauss-Legendre rule on the
-  interval (points that lie between the Radau points), the last term the difference of the
-  interval's time ``int Sf ds`` by that rule and by the collocation quadrature;
-* the estimated lap-time error is ``sum_k eta_k`` (absolute values: an upper estimate).
+* the defect multipliers of interval ``k`` sum to ``h_k`` times the mean costate ``p_k`` of
+  the scaled states (the density of :mod:`lsd_ocp.ocp.warm`), the path multipliers likewise
+  to ``h_k mu_k``;
+* the signed contribution of interval ``k`` is ``e_k = T_nom sum_i p_ik int_k r_i ds +
+  (t_k^(test) - t_k)``, the integral by the ``d + 1``-point Gauss-Legendre rule on the
+  interval (points between the Radau points), the last term the difference of the interval's
+  time ``int Sf ds`` by that rule and by the collocation quadrature; the path constraints add
+  ``c_k = T_nom sum_c |mu_ck| int_k max(0, c - c_max) ds`` (a violation only costs);
+* the estimated lap-time error is ``|sum_k e_k| + sum_k c_k``: the interval contributions
+  cancel (the residual of one state is largely balanced by another's), and summing their
+  absolute values instead over-estimates 30-90x on the 90-degree bend (measured against
+  uniform meshes of 8 to 0.5 m);
+* the refinement indicator of interval ``k`` is ``eta_k = |e_k| + c_k``.
 
-:func:`refine_edges` splits every interval whose estimate exceeds its share of the tolerance
-(the share proportional to its length) into up to :data:`MAX_SPLIT` equal parts, assuming
-``eta ~ h^ORDER``, and merges neighbouring pairs whose estimate is far below theirs
-(:data:`MERGE_FRACTION`), within the coarsest step; the mesh becomes non-uniform in ``s``.
-Nothing is solved here (:func:`lsd_ocp.ocp.strategy.solve_lap` drives the stages).
+On a very coarse mesh the linearisation behind the estimate is poor (the bend at 8 m: 3.6e-4 s
+estimated, 2.5e-3 s true), so :func:`lsd_ocp.ocp.strategy.solve_lap` accepts a mesh only
+after at least one refinement, and takes the larger of this estimate and the lap-time change
+from the previous mesh.
+
+:func:`refine_edges` marks the intervals with the largest indicators that together hold
+:data:`MARK_FRACTION` of their sum (Doerfler marking) and splits each into 2 to
+:data:`MAX_SPLIT` parts, by how far its indicator stands above the smallest marked one,
+assuming ``eta ~ h^ORDER``; it merges neighbouring pairs whose indicators are far below the
+mean (:data:`MERGE_FRACTION`), within the coarsest step.  The mesh becomes non-uniform in
+``s``.  Nothing is solved here (:func:`lsd_ocp.ocp.strategy.solve_lap` drives the stages).
 """
 
 from __future__ import annotations
@@ -36,10 +46,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_SPLIT", "MERGE_FRACTION", "ORDER", "MeshError", "interval_errors",
-           "refine_edges"]
+__all__ = ["MARK_FRACTION", "MAX_SPLIT", "MERGE_FRACTION", "ORDER", "MeshError",
+           "interval_errors", "refine_edges"]
 
-#: Assumed order of the interval estimate in the step, ``eta_k ~ h_k^ORDER`` (a smooth
+#: Assumed order of the interval indicator in the step, ``eta_k ~ h_k^ORDER`` (a smooth
 #: solution gives ``d + 1``; corners, active constraints and the clutch's stick-slip kinks
 #: less, so 3 is the conservative choice for degree 3).
 ORDER = 3.0
@@ -47,12 +57,12 @@ ORDER = 3.0
 #: At most this many parts per interval and stage.
 MAX_SPLIT = 4
 
-#: A pair of intervals is merged when their estimate, times ``2^(ORDER - 1)``, is below this
-#: fraction of their share of the tolerance.
-MERGE_FRACTION = 0.05
+#: The marked intervals hold this fraction of the indicators' sum.
+MARK_FRACTION = 0.6
 
-#: Share of the tolerance the refined mesh aims at (a margin for the estimate's scatter).
-SAFETY = 0.5
+#: A pair of unmarked neighbours is merged when their indicators together are below this
+#: fraction of the mean indicator.
+MERGE_FRACTION = 0.01
 
 
 @dataclass(frozen=True)
@@ -64,12 +74,13 @@ class MeshError:
     edges : numpy.ndarray
         (N+1,) interval edges [m].
     eta : numpy.ndarray
-        (N,) estimated lap-time error of each interval [s].
+        (N,) refinement indicator of each interval, ``|e_k| + c_k`` [s].
     total : float
-        Estimated lap-time error ``sum(eta)`` [s].
+        Estimated lap-time error ``|sum e_k| + sum c_k`` [s].
     dynamics, path, quadrature : numpy.ndarray
-        (N,) the parts of ``eta`` [s]: costate-weighted dynamics residual, multiplier-weighted
-        path-constraint violation between the collocation points, time quadrature.
+        (N,) the parts [s]: the costate-weighted dynamics residual and the time quadrature
+        difference (signed; ``e_k`` is their sum), the multiplier-weighted path-constraint
+        violation between the collocation points (``c_k``).
     """
 
     edges: np.ndarray
@@ -130,11 +141,11 @@ def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) 
     out = model.rhs.map(N * M)((Zt * zs[:, :, None]).reshape(nz, N * M), Wt,
                                track.kappa_at(s_t)[None, :], problem.model_parameters)
     f, Sf, path = (np.array(o, dtype=float) for o in out)
-    res = np.abs(dZt.reshape(nz, N * M) - f / zs).reshape(nz, N, M)
-    int_res = h[None, :] * (res @ om)  # (nz, N): int |r| ds per interval
+    res = (dZt.reshape(nz, N * M) - f / zs).reshape(nz, N, M)
+    int_res = h[None, :] * (res @ om)  # (nz, N): int r ds per interval
     lg = np.asarray(lam_g, dtype=float)
     defect = lg[problem.g_blocks["defect"]].reshape(nz, N, d, order="F")
-    p_mean = np.abs(defect.sum(axis=2)) / h[None, :]  # |mean costate| per interval
+    p_mean = defect.sum(axis=2) / h[None, :]  # mean costate per interval
     T_nom = float(problem.parameter("nominal_time"))
     dyn = T_nom * np.sum(p_mean * int_res, axis=0)
     # path constraints between the collocation points
@@ -152,26 +163,23 @@ def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) 
     Sf_c = np.array(model.rhs.map(N * d)(
         Zc, np.repeat(W, d, axis=1), track.kappa_at(problem.s_colloc.ravel())[None, :],
         problem.model_parameters)[1], dtype=float).reshape(N, d)
-    quad = np.abs(h * (Sf.reshape(N, M) @ om) - h * (Sf_c @ col.B))
-    eta = dyn + pth + quad
-    return MeshError(edges=edges, eta=eta, total=float(eta.sum()), dynamics=dyn, path=pth,
-                     quadrature=quad)
+    quad = h * (Sf.reshape(N, M) @ om) - h * (Sf_c @ col.B)
+    e = dyn + quad
+    return MeshError(edges=edges, eta=np.abs(e) + pth, total=float(abs(e.sum()) + pth.sum()),
+                     dynamics=dyn, path=pth, quadrature=quad)
 
 
-def refine_edges(edges: np.ndarray, eta: np.ndarray, tolerance: float, *,
-                 max_step: float, kappa: Any = None, max_turn: float | None = None
-                 ) -> np.ndarray:
-    """The next mesh: intervals split where their estimate exceeds their share of the
-    tolerance, pairs merged where far below (module docstring).
+def refine_edges(edges: np.ndarray, eta: np.ndarray, *, max_step: float,
+                 kappa: Any = None, max_turn: float | None = None) -> np.ndarray:
+    """The next mesh: the intervals with the largest indicators split, pairs with the smallest
+    merged (module docstring).
 
     Parameters
     ----------
     edges : numpy.ndarray
         (N+1,) current interval edges [m].
     eta : numpy.ndarray
-        (N,) estimated lap-time error of each interval [s] (:func:`interval_errors`).
-    tolerance : float
-        Lap-time tolerance [s] (``accuracy`` times the lap time).
+        (N,) refinement indicator of each interval [s] (:func:`interval_errors`).
     max_step : float
         No merged interval longer than this [m] (the coarsest mesh's step).
     kappa : callable, optional
@@ -184,26 +192,33 @@ def refine_edges(edges: np.ndarray, eta: np.ndarray, tolerance: float, *,
         The new edges (N'+1,), the old ones that stay plus the split points.
     """
     edges = np.asarray(edges, dtype=float)
-    eta = np.asarray(eta, dtype=float)
+    eta = np.maximum(np.asarray(eta, dtype=float), 0.0)
     h = np.diff(edges)
-    L = float(edges[-1] - edges[0])
-    share = SAFETY * tolerance * h / L
-    ratio = eta / share
-    parts = np.where(ratio > 1.0,
-                     np.ceil(np.maximum(ratio, 1.0) ** (1.0 / (ORDER - 1.0)) - 1e-12), 1.0)
+    N = h.size
+    order = np.argsort(-eta, kind="stable")
+    cum = np.cumsum(eta[order])
+    total = float(cum[-1]) if N else 0.0
+    marked = np.zeros(N, dtype=bool)
+    if total > 0.0:
+        n_mark = int(np.searchsorted(cum, MARK_FRACTION * total) + 1)
+        marked[order[:n_mark]] = True
+    parts = np.ones(N)
+    if marked.any():
+        floor = float(eta[marked].min())
+        parts[marked] = 2.0 * np.maximum(eta[marked] / floor, 1.0) ** (1.0 / ORDER)
+        parts = np.ceil(parts - 1e-12)
     if kappa is not None and max_turn is not None:
         probe = edges[:-1, None] + h[:, None] * np.linspace(0.0, 1.0, 5)[None, :]
         turn = np.max(np.abs(kappa(probe.ravel())).reshape(probe.shape), axis=1) * h
         parts = np.maximum(parts, np.ceil(turn / max_turn - 1e-12))
     parts = np.clip(parts, 1, MAX_SPLIT).astype(int)
+    small = MERGE_FRACTION * (total / max(N, 1))
     out = [edges[0]]
-    k, N = 0, h.size
-    grow = 2.0 ** (ORDER - 1.0)
+    k = 0
     while k < N:
         if (k + 1 < N and parts[k] == 1 and parts[k + 1] == 1
-                and grow * (eta[k] + eta[k + 1]) <= MERGE_FRACTION * (share[k] + share[k + 1])
-                and h[k] + h[k + 1] <= max_step * (1.0 + 1e-9)
-                and N - (k + 1) >= 1):
+                and eta[k] + eta[k + 1] <= small
+                and h[k] + h[k + 1] <= max_step * (1.0 + 1e-9)):
             out.append(edges[k + 2])
             k += 2
             continue

@@ -9,8 +9,10 @@ of the differential mode, takes the initial guess (QSS lap or point-mass profile
   default): the coarsest mesh level is solved (with the locked warm start below), the lap-time
   error of each interval is estimated (:func:`~lsd_ocp.ocp.mesh.interval_errors`), the mesh is
   split and merged (:func:`~lsd_ocp.ocp.mesh.refine_edges`) and solved again from the
-  interpolated solution and its multipliers, until the estimated error is below ``accuracy``
-  times the lap time or ``mesh_stages`` refined meshes were solved (``accuracy_met``);
+  interpolated solution and its multipliers, until the estimated error (the larger of the
+  mesh's own estimate and the lap-time change from the previous mesh; never the first mesh)
+  is below ``accuracy`` times the lap time or ``mesh_stages`` refined meshes were solved
+  (``accuracy_met``);
 * **mesh sequence** (``settings.coarse_steps``, a fixed ``step``): the problem is first
   solved on the coarser meshes, coarsest first, and each converged solution is interpolated
   onto the next mesh (:func:`~lsd_ocp.ocp.guess.guess_from_mesh`) with its multipliers
@@ -173,21 +175,22 @@ def solve_lap_outcome(car: CarConfig, track: Track, settings: TransientSettings,
     return result, problem, outcome, build_time
 
 
-def _stage_row(result: Any, error: Any) -> dict:
+def _stage_row(result: Any, estimate: float | None) -> dict:
     """One row of the mesh-stage table of a result."""
     return {"intervals": int(result.attrs.get("intervals", 0)),
             "iterations": int(result.attrs.get("stage_iterations", result.iterations)),
             "solve_time": float(result.attrs.get("stage_solve_time", result.solve_time)),
             "lap_time": float(result.lap_time),
-            "estimated_error": float("nan") if error is None else float(error.total),
+            "estimated_error": float("nan") if estimate is None else float(estimate),
             "converged": bool(result.converged)}
 
 
 def _attach_mesh(result: Any, problem: Any, outcome: Any, track: Any, accuracy: float | None,
-                 stages: list[dict], error: Any = None) -> Any:
+                 stages: list[dict], error: Any = None, estimate: float | None = None) -> Any:
     """Store the final mesh, its error estimate and the mesh stages in ``result`` (arrays
-    ``mesh_edges``, ``interval_error``, ``stage_*``; attributes ``estimated_error``, and for an
-    accuracy-driven mesh ``accuracy`` and ``accuracy_met``)."""
+    ``mesh_edges``, ``interval_error``, ``stage_*``; attributes ``estimated_error`` (``estimate``,
+    default the final mesh's own estimate), and for an accuracy-driven mesh ``accuracy`` and
+    ``accuracy_met``)."""
     from lsd_ocp import results
     from lsd_ocp.ocp.mesh import interval_errors
 
@@ -199,15 +202,18 @@ def _attach_mesh(result: Any, problem: Any, outcome: Any, track: Any, accuracy: 
                           "interval edges of the final mesh")
     if error is not None:
         arr["interval_error"] = V(error.eta, "s", ("interval",),
-                                  "estimated lap-time error of each interval (ocp/mesh.py)")
-        stages[-1]["estimated_error"] = float(error.total)
+                                  "refinement indicator of each interval: its share of the "
+                                  "estimated lap-time error (ocp/mesh.py)")
+        if estimate is None:
+            estimate = float(error.total)
+            stages[-1]["estimated_error"] = estimate
     units = {"intervals": "1", "iterations": "1", "solve_time": "s", "lap_time": "s",
              "estimated_error": "s", "converged": "1"}
     for k, unit in units.items():
         data = np.array([row[k] for row in stages])
         arr[f"stage_{k}"] = V(data.astype(np.int8) if k == "converged" else data, unit,
                               ("mesh_stage",), f"{k.replace('_', ' ')} of each mesh stage")
-    est = float(error.total) if error is not None else float("nan")
+    est = float(estimate) if estimate is not None else float("nan")
     result.attrs["estimated_error"] = est
     result.attrs["mesh"] = "adaptive" if accuracy is not None else "uniform"
     if accuracy is not None:
@@ -237,7 +243,8 @@ def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: fl
     first_attrs = {k: res.attrs[k] for k in ("derivatives", "threads", "guess", "guess_time",
                                              "homotopy_steps") if k in res.attrs}
     err = interval_errors(prob, out.v, out.lam_g, track)
-    stages = [_stage_row(res, err)]
+    estimate = float(err.total)  # a first mesh is never accepted (ocp/mesh.py)
+    stages = [_stage_row(res, estimate)]
     stages[0]["iterations"] = int(res.iterations)  # the coarse stage with its warm starts
     stages[0]["solve_time"] = float(res.solve_time)
     total_iter, total_time = res.iterations, res.solve_time
@@ -248,10 +255,10 @@ def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: fl
     for stage in range(1, settings.mesh_stages + 1):
         tol = settings.accuracy * res.lap_time
         say(f"{mode}: mesh stage {stage - 1}: {prob.N} intervals, lap time {res.lap_time:.6f} s, "
-            f"estimated error {err.total:.3g} s (tolerance {tol:.3g} s)")
-        if not res.converged or err.total <= tol:
+            f"estimated error {estimate:.3g} s (tolerance {tol:.3g} s)")
+        if not res.converged or (stage > 1 and estimate <= tol):
             break
-        edges = refine_edges(prob.s_nodes, err.eta, tol, max_step=start,
+        edges = refine_edges(prob.s_nodes, err.eta, max_step=start,
                              kappa=track.kappa_at, max_turn=MAX_STEP_TURN)
         s_nodes, s_c, _ = mesh(track, settings, edges)
         guess = guess_from_mesh(prob, out.v, s_nodes, s_c, res.lap_time)
@@ -284,12 +291,15 @@ def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: fl
             "solve_time": total_time, "attrs": attrs}, track)
         prob, out = nprob, nout
         err = interval_errors(prob, out.v, out.lam_g, track)
-        stages.append(_stage_row(res, err))
-    met = err.total <= settings.accuracy * res.lap_time
+        # the larger of the mesh's own estimate and the change from the previous mesh
+        estimate = max(float(err.total), abs(res.lap_time - stages[-1]["lap_time"]))
+        stages.append(_stage_row(res, estimate))
+    met = len(stages) > 1 and estimate <= settings.accuracy * res.lap_time
     if res.converged and not met:
-        say(f"{mode}: the estimated lap-time error {err.total:.3g} s is still above the "
+        say(f"{mode}: the estimated lap-time error {estimate:.3g} s is still above the "
             f"tolerance after {settings.mesh_stages} refined meshes (mesh_stages)")
-    _attach_mesh(res, prob, out, track, settings.accuracy, stages, err)
+    _attach_mesh(res, prob, out, track, settings.accuracy, stages, err, estimate)
+    res.attrs["accuracy_met"] = bool(met)
     res.attrs["mesh_stages"] = len(stages)
     return res, prob, out, build
 
