@@ -157,8 +157,8 @@ def test_plots_write_nothing(qss, laps, tmp_path):
     with contextlib.chdir(tmp_path):
         figs = {**qss.plot(), **{f"t_{k}": f for k, f in laps["open"].plot().items()},
                 **{f"all_{k}": f for k, f in plot_laps(list(laps.values())).items()}}
-    assert set(figs) == {"speed", "map", "t_map", "t_traces", "t_wear", "all_map",
-                         "all_traces", "all_wear"}
+    assert set(figs) == {"speed", "map", "t_map", "t_traces", "t_wear", "t_mesh", "all_map",
+                         "all_traces", "all_wear", "all_mesh"}
     # three laps overlaid on the speed panel of the traces, labelled by mode
     speed_axis = figs["all_traces"].axes[0]
     assert [ln.get_label() for ln in speed_axis.get_lines()] == list(laps)

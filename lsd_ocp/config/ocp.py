@@ -78,18 +78,18 @@ class TransientSettings(StrictModel):
 
     step: Bounded(0.01, 100.0, "m") | None = Field(
         None,
-        description="fixed uniform mesh step along the centreline [m]; when set, the mesh is "
-        "this uniform one (with the coarser mesh_sequence levels first) and 'accuracy' is not "
-        "used; default: the mesh is chosen by 'accuracy' (with accuracy null: 0.5 m on open "
-        "tracks (manoeuvres) and 3 m on closed circuits)",
+        description="fixed uniform mesh step along the centreline [m] (with the coarser "
+        "mesh_sequence levels first); default 0.5 m on open tracks (manoeuvres) and 3 m on "
+        "closed circuits; not used when 'accuracy' is set",
     )
     accuracy: Bounded(1e-8, 0.1, "1") | None = Field(
-        1e-4,
-        description="relative tolerance on the lap time that chooses the mesh when 'step' is "
-        "not set: the coarsest mesh level is solved, the error of each interval estimated, "
-        "intervals split where it is large and merged where it is far below, and the problem "
-        "re-solved warm until the estimated lap-time error is below accuracy x lap time "
-        "(ocp/mesh.py, docs/ocp.md); null: the fixed default step",
+        None,
+        description="relative tolerance on the lap time that chooses the mesh instead of "
+        "'step' (error-controlled mesh, e.g. 1e-4): the coarsest mesh level is solved, the "
+        "lap-time error of each interval estimated, intervals split where it is large and "
+        "merged where it is far below, and the problem re-solved warm until the estimated "
+        "lap-time error is below accuracy x lap time (ocp/mesh.py, docs/ocp.md); null "
+        "(default): the fixed mesh of 'step'",
     )
     mesh_stages: BoundedInt(1, 20) = Field(
         6,
@@ -225,8 +225,8 @@ class TransientSettings(StrictModel):
 
     @property
     def adaptive(self) -> bool:
-        """The mesh is chosen by ``accuracy`` (``step`` unset, ``accuracy`` set)."""
-        return self.step is None and self.accuracy is not None
+        """The mesh is chosen by ``accuracy`` (set)."""
+        return self.accuracy is not None
 
     def mesh_step(self, closed: bool) -> float:
         """The mesh step [m]: ``step`` or the default for an open / closed track."""

@@ -26,10 +26,12 @@ Patterson & Rao's GPOPS-II, which use the same residual without the dual weights
   uniform meshes of 8 to 0.5 m);
 * the refinement indicator of interval ``k`` is ``eta_k = |e_k| + c_k``.
 
-On a very coarse mesh the linearisation behind the estimate is poor (the bend at 8 m: 3.6e-4 s
-estimated, 2.5e-3 s true), so :func:`lsd_ocp.ocp.strategy.solve_lap` accepts a mesh only
-after at least one refinement, and takes the larger of this estimate and the lap-time change
-from the previous mesh.
+On a coarse mesh the linearisation behind the estimate is poor (the bend at 8 m: 3.6e-4 s
+estimated, 2.5e-3 s true; Brands Hatch at 24 m: 6e-3 s against about 0.19 s), so
+:func:`lsd_ocp.ocp.strategy.solve_lap` takes the larger of this estimate and the lap-time
+change from the previous mesh, never accepts the first mesh, and checks a candidate on the
+mesh with every interval halved: the halved mesh is accepted when it changed the lap time by
+less than the tolerance (step doubling), else the refinement goes on from it.
 
 :func:`refine_edges` marks the intervals with the largest indicators that together hold
 :data:`MARK_FRACTION` of their sum (Doerfler marking) and splits each into 2 to
@@ -58,7 +60,7 @@ ORDER = 3.0
 MAX_SPLIT = 4
 
 #: The marked intervals hold this fraction of the indicators' sum.
-MARK_FRACTION = 0.6
+MARK_FRACTION = 0.8
 
 #: A pair of unmarked neighbours is merged when their indicators together are below this
 #: fraction of the mean indicator.

@@ -208,11 +208,13 @@ def _attach_mesh(result: Any, problem: Any, outcome: Any, track: Any, accuracy: 
             estimate = float(error.total)
             stages[-1]["estimated_error"] = estimate
     units = {"intervals": "1", "iterations": "1", "solve_time": "s", "lap_time": "s",
-             "estimated_error": "s", "converged": "1"}
+             "estimated_error": "s", "converged": "1", "check": "1"}
     for k, unit in units.items():
-        data = np.array([row[k] for row in stages])
-        arr[f"stage_{k}"] = V(data.astype(np.int8) if k == "converged" else data, unit,
-                              ("mesh_stage",), f"{k.replace('_', ' ')} of each mesh stage")
+        data = np.array([row.get(k, False) for row in stages])
+        flag = k in ("converged", "check")
+        arr[f"stage_{k}"] = V(data.astype(np.int8) if flag else data, unit, ("mesh_stage",),
+                              "1: the check of a candidate mesh on its halved mesh"
+                              if k == "check" else f"{k.replace('_', ' ')} of each mesh stage")
     est = float(estimate) if estimate is not None else float("nan")
     result.attrs["estimated_error"] = est
     result.attrs["mesh"] = "adaptive" if accuracy is not None else "uniform"
@@ -244,22 +246,29 @@ def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: fl
                                              "homotopy_steps") if k in res.attrs}
     err = interval_errors(prob, out.v, out.lam_g, track)
     estimate = float(err.total)  # a first mesh is never accepted (ocp/mesh.py)
-    stages = [_stage_row(res, estimate)]
+    stages = [{**_stage_row(res, estimate), "check": False}]
     stages[0]["iterations"] = int(res.iterations)  # the coarse stage with its warm starts
     stages[0]["solve_time"] = float(res.solve_time)
     total_iter, total_time = res.iterations, res.solve_time
     backend = derivative_backend(settings)
     expand = backend == "expand"
     T_nom = prob.parameter("nominal_time")
-    failed = False
+    failed = verified = False
     for stage in range(1, settings.mesh_stages + 1):
         tol = settings.accuracy * res.lap_time
         say(f"{mode}: mesh stage {stage - 1}: {prob.N} intervals, lap time {res.lap_time:.6f} s, "
             f"estimated error {estimate:.3g} s (tolerance {tol:.3g} s)")
-        if not res.converged or (stage > 1 and estimate <= tol):
+        if not res.converged or verified:
             break
-        edges = refine_edges(prob.s_nodes, err.eta, max_step=start,
-                             kappa=track.kappa_at, max_turn=MAX_STEP_TURN)
+        check = stage > 1 and estimate <= tol  # a candidate: verify it on the halved mesh
+        if check:
+            e = np.asarray(prob.s_nodes, dtype=float)
+            edges = np.sort(np.r_[e, 0.5 * (e[:-1] + e[1:])])
+            say(f"{mode}: the estimate is below the tolerance; checking on the mesh with every "
+                f"interval halved ({2 * prob.N} intervals)")
+        else:
+            edges = refine_edges(prob.s_nodes, err.eta, max_step=start,
+                                 kappa=track.kappa_at, max_turn=MAX_STEP_TURN)
         s_nodes, s_c, _ = mesh(track, settings, edges)
         guess = guess_from_mesh(prob, out.v, s_nodes, s_c, res.lap_time)
         t0 = time.perf_counter()
@@ -292,9 +301,11 @@ def _solve_adaptive(car: Any, track: Any, settings: Any, mode: str, friction: fl
         prob, out = nprob, nout
         err = interval_errors(prob, out.v, out.lam_g, track)
         # the larger of the mesh's own estimate and the change from the previous mesh
-        estimate = max(float(err.total), abs(res.lap_time - stages[-1]["lap_time"]))
-        stages.append(_stage_row(res, estimate))
-    met = len(stages) > 1 and estimate <= settings.accuracy * res.lap_time
+        change = abs(res.lap_time - stages[-1]["lap_time"])
+        estimate = max(float(err.total), change)
+        verified = check and res.converged and estimate <= settings.accuracy * res.lap_time
+        stages.append({**_stage_row(res, estimate), "check": check})
+    met = verified
     if res.converged and not met:
         say(f"{mode}: the estimated lap-time error {estimate:.3g} s is still above the "
             f"tolerance after {settings.mesh_stages} refined meshes (mesh_stages)")
