@@ -32,15 +32,15 @@ BEND = ROOT / "tracks" / "bend_90.yaml"
 
 def test_refine_marks_the_smallest_set_holding_the_mark_fraction():
     edges = np.linspace(0.0, 100.0, 11)  # ten 10 m intervals
-    eta = np.array([1.0, 1.0, 1.0, 30.0, 1.0, 1.0, 1.0, 3.75, 1.0, 1.0])
+    eta = np.array([1.0, 1.0, 1.0, 60.0, 1.0, 1.0, 1.0, 3.75, 1.0, 1.0])
     new = refine_edges(edges, eta, max_step=10.0)
     h = np.diff(new)
     assert new[0] == 0.0 and new[-1] == 100.0 and np.all(h > 0)
-    # 30 alone is 30/42 > MARK_FRACTION of the sum: only interval 3 is split, in 2 parts
-    assert 30.0 / eta.sum() >= MARK_FRACTION
+    # 60 alone is 60/72 > MARK_FRACTION of the sum: only interval 3 is split, in 2 parts
+    assert 60.0 / eta.sum() >= MARK_FRACTION
     assert np.allclose(new[(new > 30.0) & (new < 40.0)], 35.0)
     assert new.size - 1 == 11
-    # with the 30 lowered, 3.75 joins it; 8x its indicator gives 2 * 8^(1/ORDER) = 4 parts
+    # with the 60 lowered to 8, more are marked; parts = 2 (eta / floor)^(1/ORDER)
     eta[3] = 8.0
     new = refine_edges(edges, eta, max_step=10.0)
     cum = np.cumsum(np.sort(eta)[::-1])

@@ -92,10 +92,10 @@ class TransientSettings(StrictModel):
         "(default): the fixed mesh of 'step'",
     )
     mesh_stages: BoundedInt(1, 20) = Field(
-        6,
+        8,
         description="accuracy-driven mesh: at most this many refined meshes after the first; "
         "a lap whose estimated error is still above the tolerance then is flagged "
-        "(accuracy_met false) and the CLI exits 1",
+        "(accuracy_met false) and the CLI exits 1 (the check on the halved mesh counts as one)",
     )
     degree: BoundedInt(1, 9) = Field(3, description="collocation polynomial degree")
     scheme: Literal["radau", "legendre"] = Field(
