@@ -52,10 +52,9 @@ def run_case(name: str, args: argparse.Namespace) -> None:
     import lsd_ocp
 
     path = ROOT / "tracks" / f"{CASES[name]}.yaml"
-    msgs: list[str] = []
     t0 = time.perf_counter()
     lap = lsd_ocp.min_time_lap(path, diff=args.mode, settings=_settings(args),
-                               progress=msgs.append)
+                               progress=lambda m: print(f"  | {m}", flush=True))
     wall = time.perf_counter() - t0
     rss = peak_rss_mib()
     st = lap.mesh_stages
@@ -74,8 +73,6 @@ def run_case(name: str, args: argparse.Namespace) -> None:
         print(f"    {i}: {int(st['intervals'][i]):6d} {int(st['iterations'][i]):5d} "
               f"{st['solve_time'][i]:7.1f} {st['lap_time'][i]:12.6f} "
               f"{st['estimated_error'][i]:9.2e}")
-    for m in msgs:
-        print(f"  | {m}")
     if args.reference:
         closed = bool(lap.track.geometry.closed)
         ref_step = 1.5 if closed else 0.25
