@@ -426,7 +426,8 @@ def test_job_writes_file_and_round_trips(tmp_path):
     job = run_transient(path, diff="open", output=out,
                         settings=TransientSettings(step=2.0, guess="simple"))
     assert job.converged and out.exists()
-    assert {p.suffix for p in job.files} == {".h5", ".png"} and len(job.files) == 4
+    # the HDF5 and the map, traces, wear and mesh PNGs
+    assert {p.suffix for p in job.files} == {".h5", ".png"} and len(job.files) == 5
     rf = results.read(out)
     grp, attrs = rf.groups[GROUP], rf.group_attrs[GROUP]
     back = from_group(grp, attrs)
