@@ -78,8 +78,24 @@ class TransientSettings(StrictModel):
 
     step: Bounded(0.01, 100.0, "m") | None = Field(
         None,
-        description="mesh step along the centreline [m]; default 0.5 m on open tracks "
-        "(manoeuvres) and 3 m on closed circuits",
+        description="fixed uniform mesh step along the centreline [m] (with the coarser "
+        "mesh_sequence levels first); default 0.5 m on open tracks (manoeuvres) and 3 m on "
+        "closed circuits; not used when 'accuracy' is set",
+    )
+    accuracy: Bounded(1e-8, 0.1, "1") | None = Field(
+        None,
+        description="relative tolerance on the lap time that chooses the mesh instead of "
+        "'step' (error-controlled mesh, e.g. 1e-4): the coarsest mesh level is solved, the "
+        "lap-time error of each interval estimated, intervals split where it is large and "
+        "merged where it is far below, and the problem re-solved warm until the estimated "
+        "lap-time error is below accuracy x lap time (ocp/mesh.py, docs/ocp.md); null "
+        "(default): the fixed mesh of 'step'",
+    )
+    mesh_stages: BoundedInt(1, 20) = Field(
+        8,
+        description="accuracy-driven mesh: at most this many refined meshes after the first; "
+        "a lap whose estimated error is still above the tolerance then is flagged "
+        "(accuracy_met false) and the CLI exits 1 (the check on the halved mesh counts as one)",
     )
     degree: BoundedInt(1, 9) = Field(3, description="collocation polynomial degree")
     scheme: Literal["radau", "legendre"] = Field(
@@ -206,6 +222,11 @@ class TransientSettings(StrictModel):
         if self.mesh_sequence == "auto":
             return [h for h in AUTO_MESH_LEVELS[bool(closed)] if h >= 2.0 * step]
         return [h for h in self.mesh_sequence if h > step]
+
+    @property
+    def adaptive(self) -> bool:
+        """The mesh is chosen by ``accuracy`` (set)."""
+        return self.accuracy is not None
 
     def mesh_step(self, closed: bool) -> float:
         """The mesh step [m]: ``step`` or the default for an open / closed track."""
