@@ -30,7 +30,8 @@ set-valued law beside it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -85,6 +86,7 @@ __all__ = [
     "CLAMP_FORCE_FLOOR",
     "DIFF_INPUTS",
     "DIFF_OUTPUTS",
+    "DIFF_PARAMETERS",
     "EPS_DW",
     "EPS_PLATE",
     "EPS_T_IN",
@@ -139,6 +141,23 @@ LOCK_THRESHOLD = 0.1
 DIFF_INPUTS = ("T_in", "dw", "x", "u")
 #: Output names of the ``diff`` Function.
 DIFF_OUTPUTS = ("T_bias", "T_cap", "xdot")
+#: Differential quantities that :func:`build_differential` can take as the Function's input
+#: ``p`` instead of constants (SI), per type: fields of
+#: :class:`~lsd_ocp.config.plate_params.PlateParams` (ramp angles [rad], the positive preload
+#: ``preload_torque`` and the negative preloads [Nm] as resolved torques, ``friction_faces``
+#: as a real number [1], clutch radii [m]) and of
+#: :class:`~lsd_ocp.config.viscous_params.ViscousParams` (``shear_faces`` [1],
+#: ``base_viscosity`` [m^2/s]); a VCP names them ``plate.<field>`` and ``viscous.<field>``.
+_PLATE_FIELDS = ("ramp_angle_drive", "ramp_angle_coast", "preload_torque",
+                 "negative_preload_drive", "negative_preload_coast", "friction_faces",
+                 "clutch_inner_radius", "clutch_outer_radius")
+_VISCOUS_FIELDS = ("shear_faces", "base_viscosity")
+DIFF_PARAMETERS: dict[str, tuple[str, ...]] = {
+    "plate": _PLATE_FIELDS,
+    "viscous": _VISCOUS_FIELDS,
+    "vcp": tuple(f"plate.{n}" for n in _PLATE_FIELDS)
+    + tuple(f"viscous.{n}" for n in _VISCOUS_FIELDS),
+}
 
 
 # --------------------------------------------------------------------------------------------
@@ -275,6 +294,9 @@ class DiffModel:
         Whether the lag / fluid-temperature states are included.
     eps_dw : float
         Width of the clutch law [rad/s].
+    p_names : tuple of str
+        Names (:data:`DIFF_PARAMETERS`) of the Function's fifth input ``p``, in order; empty:
+        the Function has the four inputs of :data:`DIFF_INPUTS`.
     """
 
     function: ca.Function
@@ -292,9 +314,11 @@ class DiffModel:
     is_open: bool
     dynamic: bool
     eps_dw: float
+    p_names: tuple[str, ...] = ()
 
 
-def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_DW) -> DiffModel:
+def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_DW,
+                       parameters: Sequence[str] = ()) -> DiffModel:
     """Wrap a configured differential once in the ``diff`` Function.
 
     Parameters
@@ -309,6 +333,10 @@ def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_D
         VC fluid temperature obeys Eq 3.68 (state ``theta_vc``, x0 = operating temperature).
     eps_dw : float
         Width of the clutch law ``tanh(dw / eps_dw)`` [rad/s].
+    parameters : sequence of str
+        Quantities of :data:`DIFF_PARAMETERS` (SI) that become the Function's fifth input
+        ``p`` (in this order) instead of constants, so that one Function serves differentials
+        that differ only in them (the transient OCP's car parameters).
 
     Returns
     -------
@@ -316,6 +344,20 @@ def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_D
         The Function and its state/input metadata.
     """
     kind = cfg.type
+    p_names = tuple(parameters)
+    allowed = DIFF_PARAMETERS.get(kind, ())
+    bad = [n for n in p_names if n not in allowed]
+    if bad:
+        raise ValueError(f"the {kind!r} differential has no parameter {', '.join(bad)}"
+                         + (f" (it has {', '.join(allowed)})" if allowed else ""))
+    p_sym = ca.SX.sym("p", len(p_names))
+    given = {n: p_sym[i] for i, n in enumerate(p_names)}
+
+    def _with(params: Any, prefix: str) -> Any:
+        """``params`` with the fields named in ``given`` (under ``prefix``) as symbols."""
+        fields = {n[len(prefix):]: v for n, v in given.items() if n.startswith(prefix)}
+        return replace(params, **fields) if fields else params
+
     T_in = ca.SX.sym("T_in")
     dw = ca.SX.sym("dw")
     x_names: list[str] = []
@@ -329,13 +371,15 @@ def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_D
     plate: PlateParams | None = None
     visc: ViscousParams | None = None
     if kind in ("plate", "vcp"):
-        plate = cfg.plate_params() if kind == "vcp" else cfg.params()
+        plate = _with(cfg.plate_params() if kind == "vcp" else cfg.params(),
+                      "plate." if kind == "vcp" else "")
         if dynamic:
             x_names.append("T_cap_lag")
             x_units.append("Nm")
             x0.append(0.0)
     if kind in ("viscous", "vcp"):
-        visc = cfg.viscous_params() if kind == "vcp" else cfg.params()
+        visc = _with(cfg.viscous_params() if kind == "vcp" else cfg.params(),
+                     "viscous." if kind == "vcp" else "")
         if dynamic:
             x_names.append("theta_vc")
             x_units.append("K")
@@ -377,8 +421,10 @@ def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_D
 
     T_bias = coulomb_bias(T_cap, dw, eps_dw) - T_visc  # Eq 3.69-3.70 for the VCP
     xdot_v = ca.vertcat(*xdot) if xdot else ca.SX(0, 1)
-    f = ca.Function("diff", [T_in, dw, x, u], [T_bias, T_cap, xdot_v],
-                    list(DIFF_INPUTS), list(DIFF_OUTPUTS))
+    ins, in_names = [T_in, dw, x, u], list(DIFF_INPUTS)
+    if p_names:
+        ins, in_names = [*ins, p_sym], [*in_names, "p"]
+    f = ca.Function("diff", ins, [T_bias, T_cap, xdot_v], in_names, list(DIFF_OUTPUTS))
     if f.has_free():
         raise RuntimeError(f"diff Function ({kind}) has free symbols: {f.get_free()}")
     return DiffModel(
@@ -397,4 +443,5 @@ def build_differential(cfg: Any, dynamic: bool = False, *, eps_dw: float = EPS_D
         is_open=kind == "open",
         dynamic=dynamic,
         eps_dw=eps_dw,
+        p_names=p_names,
     )

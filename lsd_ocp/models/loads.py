@@ -13,7 +13,8 @@ The raw loads can go negative when a wheel lifts; the model floors them at
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import casadi as ca
 
@@ -90,16 +91,21 @@ class LoadParams:
         return self.a + self.b
 
 
-def load_params(car) -> LoadParams:
-    """Collect :class:`LoadParams` from a :class:`~lsd_ocp.config.car.CarConfig`."""
+def load_params(car, **values: Any) -> LoadParams:
+    """Collect :class:`LoadParams` from a :class:`~lsd_ocp.config.car.CarConfig`.
+
+    ``values`` replace fields by name (SI; numbers or CasADi symbols), e.g. ``m=m_sym`` for the
+    transient OCP's car parameters (:func:`lsd_ocp.models.transient.transient_params`).
+    """
     ch, ae = car.vehicle, car.aero
-    return LoadParams(
+    p = LoadParams(
         m=ch.mass, a=ch.a, b=ch.b, h_g=ch.cg_height, t_f=ch.track_front, t_r=ch.track_rear,
         h_rf=ch.roll_centre_height_front, h_rr=ch.roll_centre_height_rear, h_rc=ch.h_rc,
         R_sf=ch.roll_distribution_front, R_sr=ch.roll_distribution_rear,
         rho=ae.air_density, C_L=ae.downforce_coefficient, A_f=ae.frontal_area,
         beta_f=ae.downforce_balance_front, Fz_min=ch.min_wheel_load,
     )
+    return replace(p, **values) if values else p
 
 
 def static_loads(p: LoadParams) -> list[float]:

@@ -8,6 +8,11 @@ and the transient OCP, and the parameter input of the OCP's model Functions
 (``layout.get(p, "friction")``, numeric or symbolic ``p``) and builds vectors by name
 (``layout.pack(U=20.0, ...)`` numeric, ``layout.stack(U=U, ...)`` symbolic), never by position,
 so new parameters can be appended to a layout without changing its callers.
+
+A layout may carry *defaults*: a mapping (read when a vector is packed, so its owner may update
+it in place) of values used for the names a :meth:`~ParameterLayout.pack` call leaves out.  The
+transient OCP's car parameters (:mod:`lsd_ocp.ocp.car_parameters`) use it: the model's layout
+defaults to the values of the car the model is bound to.
 """
 
 from __future__ import annotations
@@ -28,9 +33,15 @@ class ParameterLayout:
     ----------
     entries : iterable of (str, int)
         Names and sizes, in vector order.
+    defaults : mapping, optional
+        Values of some names, used by :meth:`pack` and :meth:`stack` where a call does not
+        give them.  The mapping is kept (not copied): its owner may change it in place.
+        Layouts compare and hash by their entries only.
     """
 
-    def __init__(self, entries: Iterable[tuple[str, int]]) -> None:
+    def __init__(self, entries: Iterable[tuple[str, int]],
+                 defaults: Mapping[str, Any] | None = None) -> None:
+        self._defaults: Mapping[str, Any] = defaults if defaults is not None else {}
         self._entries: tuple[tuple[str, int], ...] = tuple((str(n), int(k)) for n, k in entries)
         self._slices: dict[str, slice] = {}
         start = 0
@@ -78,9 +89,21 @@ class ParameterLayout:
             raise KeyError(f"no parameter {name!r} (the layout has "
                            f"{', '.join(self.names)})") from None
 
-    def extended(self, *entries: tuple[str, int]) -> ParameterLayout:
-        """This layout followed by ``entries`` (this one stays the prefix of the result)."""
-        return ParameterLayout((*self._entries, *entries))
+    @property
+    def defaults(self) -> Mapping[str, Any]:
+        """The default values (see the class docstring); may be empty."""
+        return self._defaults
+
+    def extended(self, *entries: tuple[str, int],
+                 defaults: Mapping[str, Any] | None = None) -> ParameterLayout:
+        """This layout followed by ``entries`` (this one stays the prefix of the result).
+
+        The result keeps this layout's defaults mapping (the same object) unless ``defaults``
+        is given; then it has those (this layout's must be empty)."""
+        if defaults is not None and self._defaults:
+            raise ValueError("the layout already has defaults")
+        return ParameterLayout((*self._entries, *entries),
+                               self._defaults if defaults is None else defaults)
 
     def prefix(self, layout: ParameterLayout) -> slice:
         """The slice that holds ``layout``'s vector: ``layout`` must be a prefix of this one."""
@@ -112,10 +135,11 @@ class ParameterLayout:
         given = self._check(values, kw)
         return ca.vertcat(*(given[name] for name in self.names))
 
-
     def _check(self, values: Mapping[str, Any] | None, kw: Mapping[str, Any]) -> dict[str, Any]:
-        """``values`` and ``kw`` merged; KeyError unless they name exactly the layout's names."""
-        given = {**(values or {}), **kw}
+        """``values`` and ``kw`` merged over the defaults; KeyError unless they name exactly
+        the layout's names."""
+        given = {**{n: v for n, v in self._defaults.items() if n in self._slices},
+                 **(values or {}), **kw}
         unknown = [n for n in given if n not in self._slices]
         missing = [n for n in self.names if n not in given]
         if unknown or missing:

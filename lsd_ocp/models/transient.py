@@ -21,6 +21,7 @@ curvature ``kappa_track`` is positive for RIGHT-hand turns.  With these signs Eq
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -49,12 +50,15 @@ EPS_GAMMA = 200.0
 __all__ = [
     "EPS_GAMMA",
     "TRANSIENT_OUTPUTS",
+    "TRANSIENT_PARAMETERS",
     "TransientModel",
+    "TransientParams",
     "build_transient_vehicle",
     "curvilinear_kinematics",
     "driven_axle_torque",
     "torque_split",
     "track_edges",
+    "transient_params",
     "wheel_torques",
 ]
 
@@ -62,7 +66,7 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 # Pure models
 # --------------------------------------------------------------------------------------------
-def torque_split(gamma_t, k_drive: float, k_brake: float, eps: float = EPS_GAMMA):
+def torque_split(gamma_t, k_drive: Any, k_brake: Any, eps: float = EPS_GAMMA):
     """Rear share ``k_p`` of ``gamma_t``: ``k_drive`` when driving, ``k_brake`` when braking.
 
     ``k_p = k_brake + (k_drive - k_brake) * 0.5 (1 + tanh(gamma_t / eps))`` [-] (Sec 7.1.1:
@@ -71,7 +75,7 @@ def torque_split(gamma_t, k_drive: float, k_brake: float, eps: float = EPS_GAMMA
     return k_brake + (k_drive - k_brake) * smooth_step(gamma_t, eps)
 
 
-def driven_axle_torque(gamma_t, k_drive: float, k_brake: float, layout: str,
+def driven_axle_torque(gamma_t, k_drive: Any, k_brake: Any, layout: str,
                        eps: float = EPS_GAMMA):
     """The driven axle's share of ``gamma_t`` [Nm]: the differential's input torque ``T_in``.
 
@@ -126,6 +130,99 @@ def track_edges(n, psi, a: float, b: float) -> tuple:
 
 
 # --------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------
+#: The car quantities of the Chapter 7 model that may be given as symbols (SI), by name:
+#: ``m`` mass [kg], ``I_zz`` yaw inertia [kg m^2], ``a`` CG to front axle [m] (with the
+#: wheelbase ``l = a + b`` kept: ``b = l - a``), ``h_g`` CG height [m], ``R_sf`` front
+#: roll-stiffness share [-] (``R_sr = (R_sf + R_sr) - R_sf`` keeps the config's sum), ``k_drive``
+#: rear share of ``gamma_t`` on drive [-], ``B_f`` front share of the braking torque [-]
+#: (``k_brake = 1 - B_f``, Sec 7.1.1) and ``P_max`` the power limit [W] (Eq 7.12).
+TRANSIENT_PARAMETERS = ("m", "I_zz", "a", "h_g", "R_sf", "k_drive", "B_f", "P_max")
+
+
+@dataclass(frozen=True)
+class TransientParams:
+    """The parameters of the Chapter 7 model (fields may hold CasADi symbols).
+
+    Attributes
+    ----------
+    chassis : ChassisParams
+        Planar-model parameters (Eq 4.1-4.3, 4.38-4.46).
+    loads : LoadParams
+        Load-transfer parameters (Eq 4.4-4.11).
+    k_drive, k_brake : Any
+        Rear share of ``gamma_t`` on drive and on braking [-] (Eq 7.2-7.3).
+    max_power : Any
+        P_max [W] (Eq 7.12).
+    tau_z : float
+        Load lag [s] (Eq 7.1).
+    """
+
+    chassis: ChassisParams
+    loads: LoadParams
+    k_drive: Any
+    k_brake: Any
+    max_power: Any
+    tau_z: float
+
+
+def transient_params(car, values: Mapping[str, Any] | None = None) -> TransientParams:
+    """The Chapter 7 model's parameters of ``car``, with the quantities named in ``values``
+    (keys of :data:`TRANSIENT_PARAMETERS`, SI numbers or symbols) replacing the config's.
+
+    Derived quantities follow the named ones: ``a`` moves the CG with the wheelbase ``l`` kept
+    (``b = l - a``) and, unless ``vehicle.roll_centre_height_cg`` is given, the roll-axis height
+    at the CG ``h_rc = h_rf + (h_rr - h_rf) a / l`` (Eq 4.6-4.7); ``R_sf`` moves roll stiffness
+    between the axles (``R_sr = (R_sf + R_sr)_config - R_sf``); ``B_f`` gives the braking
+    split ``k_brake = 1 - B_f`` (Sec 7.1.1).  Without ``values`` every field is the config's
+    float, as before (``k_brake`` = ``limits.brake_split_rear`` when given, else
+    ``1 - brakes.front_bias``).
+
+    Parameters
+    ----------
+    car : CarConfig
+        Validated car configuration.
+    values : mapping, optional
+        ``{name: value}`` for names of :data:`TRANSIENT_PARAMETERS`.
+    """
+    values = dict(values or {})
+    unknown = sorted(set(values) - set(TRANSIENT_PARAMETERS))
+    if unknown:
+        raise ValueError(f"unknown transient model parameter(s) {', '.join(unknown)}; "
+                         f"expected some of {', '.join(TRANSIENT_PARAMETERS)}")
+    ch, lim = car.vehicle, car.limits
+    common: dict[str, Any] = {}
+    loads: dict[str, Any] = {}
+    if "m" in values:
+        common["m"] = values["m"]
+    if "a" in values:
+        a = values["a"]
+        wheelbase = ch.a + ch.b
+        common["a"], common["b"] = a, wheelbase - a
+        if ch.roll_centre_height_cg is None:
+            hf, hr = ch.roll_centre_height_front, ch.roll_centre_height_rear
+            loads["h_rc"] = hf + (hr - hf) * a / wheelbase
+    if "h_g" in values:
+        loads["h_g"] = values["h_g"]
+    if "R_sf" in values:
+        total = ch.roll_distribution_front + ch.roll_distribution_rear
+        loads["R_sf"], loads["R_sr"] = values["R_sf"], total - values["R_sf"]
+    chassis = {**common, **({"I_zz": values["I_zz"]} if "I_zz" in values else {})}
+    k_drive = values.get("k_drive", float(lim.drive_split_rear))
+    if "B_f" in values:
+        k_brake = 1.0 - values["B_f"]
+    else:
+        k_brake = float(lim.brake_split_rear if lim.brake_split_rear is not None
+                        else 1.0 - car.brakes.front_bias)
+    return TransientParams(
+        chassis=chassis_params(car, **chassis), loads=load_params(car, **common, **loads),
+        k_drive=k_drive, k_brake=k_brake, max_power=values.get("P_max", float(lim.max_power)),
+        tau_z=float(lim.load_lag),
+    )
+
+
+# --------------------------------------------------------------------------------------------
 # Assembled model
 # --------------------------------------------------------------------------------------------
 #: Output names of the ``"vehicle_ch7"`` Function, in order.
@@ -149,8 +246,8 @@ class TransientModel:
     Attributes
     ----------
     function : casadi.Function
-        ``"vehicle_ch7"``: inputs ``x, u, kappa_track, friction``; outputs
-        :data:`TRANSIENT_OUTPUTS`.
+        ``"vehicle_ch7"``: inputs ``x, u, kappa_track, friction`` (and ``car``, the values of
+        :attr:`parameter_names`, when there are any); outputs :data:`TRANSIENT_OUTPUTS`.
     x_names, u_names, x_units, u_units : tuple of str
         State and control names and units.
     x_scale, u_scale : numpy.ndarray
@@ -158,13 +255,17 @@ class TransientModel:
     layout : str
         Axle carrying ``T_bias`` (``"rwd"`` or ``"fwd"``).
     k_drive, k_brake : float
-        Rear torque share on drive and on braking [-].
+        Rear torque share on drive and on braking [-] of :attr:`car` (numbers also when they
+        are inputs of the Function).
     tau_z : float
         Load lag [s].
     car : Any
         The car configuration used.
     eps_gamma : float
         Width of the drive/brake switch of the torque split [Nm].
+    parameter_names : tuple of str
+        Names (:data:`TRANSIENT_PARAMETERS`) of the ``car`` input of the Function, in order;
+        empty: every car quantity is a constant of the Function.
     """
 
     function: ca.Function
@@ -180,6 +281,7 @@ class TransientModel:
     tau_z: float
     car: Any = field(repr=False)
     eps_gamma: float = EPS_GAMMA
+    parameter_names: tuple[str, ...] = ()
 
     @property
     def n_x(self) -> int:
@@ -194,7 +296,8 @@ class TransientModel:
 
 def build_transient_vehicle(car, tyre: ca.Function, *,
                             symbolic: Literal["SX", "MX"] = "SX",
-                            eps_gamma: float = EPS_GAMMA) -> TransientModel:
+                            eps_gamma: float = EPS_GAMMA,
+                            parameters: Sequence[str] = ()) -> TransientModel:
     """Assemble the Chapter 7 model into one ``casadi.Function`` named ``"vehicle_ch7"``.
 
     Parameters
@@ -208,6 +311,10 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
         Symbol type used to build the Function.
     eps_gamma : float
         Width of the drive/brake switch of the torque split [Nm] (:data:`EPS_GAMMA`).
+    parameters : sequence of str
+        Car quantities (names of :data:`TRANSIENT_PARAMETERS`, SI) that become the Function's
+        input ``car`` instead of constants (:func:`transient_params`), so that one Function
+        serves cars that differ only in them; empty (default): the four inputs below.
 
     Returns
     -------
@@ -232,37 +339,39 @@ def build_transient_vehicle(car, tyre: ca.Function, *,
     """
     if symbolic not in ("SX", "MX"):
         raise ValueError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
-    cp = chassis_params(car)
-    lp = load_params(car)
-    lim = car.limits
-    k_drive = float(lim.drive_split_rear)
-    k_brake = float(lim.brake_split_rear if lim.brake_split_rear is not None
-                    else 1.0 - car.brakes.front_bias)
+    names = tuple(parameters)
+    num = transient_params(car)
     layout = car.drivetrain.layout
     S = ca.SX if symbolic == "SX" else ca.MX
     x = S.sym("x", 14)
     u = S.sym("u", 3)
     kap = S.sym("kappa_track")
     friction = S.sym("friction")
-    outs = _transient_equations(x, u, kap, friction, cp, lp, tyre, k_drive, k_brake,
-                                float(lim.load_lag), layout, eps_gamma)
-    f = ca.Function("vehicle_ch7", [x, u, kap, friction], [outs[k] for k in TRANSIENT_OUTPUTS],
-                    ["x", "u", "kappa_track", "friction"], list(TRANSIENT_OUTPUTS))
+    pc = S.sym("car", len(names))
+    tp = transient_params(car, {n: pc[i] for i, n in enumerate(names)}) if names else num
+    outs = _transient_equations(x, u, kap, friction, tp.chassis, tp.loads, tyre, tp.k_drive,
+                                tp.k_brake, tp.tau_z, layout, eps_gamma)
+    ins, in_names = [x, u, kap, friction], ["x", "u", "kappa_track", "friction"]
+    if names:
+        ins, in_names = [*ins, pc], [*in_names, "car"]
+    f = ca.Function("vehicle_ch7", ins, [outs[k] for k in TRANSIENT_OUTPUTS], in_names,
+                    list(TRANSIENT_OUTPUTS))
     if f.has_free():
         raise RuntimeError(f"vehicle_ch7 Function has free symbols: {f.get_free()}")
+    lp = num.loads
     fz0 = lp.m * lp.g / 4.0
     x_scale = [30.0, 3.0, 0.5, 100.0, 100.0, 100.0, 100.0, fz0, fz0, fz0, fz0, 100.0, 1.0, 0.1]
     u_scale = [0.1, 1000.0, 1000.0]
     return TransientModel(
         function=f, x_names=_X_NAMES, u_names=_U_NAMES, x_units=_X_UNITS, u_units=_U_UNITS,
         x_scale=np.asarray(x_scale), u_scale=np.asarray(u_scale), layout=layout,
-        k_drive=k_drive, k_brake=k_brake, tau_z=float(lim.load_lag), car=car,
-        eps_gamma=float(eps_gamma),
+        k_drive=num.k_drive, k_brake=num.k_brake, tau_z=num.tau_z, car=car,
+        eps_gamma=float(eps_gamma), parameter_names=names,
     )
 
 
 def _transient_equations(x, u, kap, friction, cp: ChassisParams, lp: LoadParams, tyre: ca.Function,
-                         k_drive: float, k_brake: float, tau_z: float, layout: str,
+                         k_drive: Any, k_brake: Any, tau_z: float, layout: str,
                          eps_gamma: float = EPS_GAMMA) -> dict:
     """Symbolic Chapter 7 equations (``friction`` = λμ, Sec 7.3.1); returns a dict of named
     outputs."""

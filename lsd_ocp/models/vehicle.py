@@ -13,7 +13,7 @@ denominators are floored smoothly at :data:`U_MIN_SLIP`).  See ``docs/vehicle.md
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import casadi as ca
@@ -93,14 +93,19 @@ class ChassisParams:
         return [self.R_f, self.R_f, self.R_r, self.R_r]
 
 
-def chassis_params(car) -> ChassisParams:
-    """Collect :class:`ChassisParams` from a :class:`~lsd_ocp.config.car.CarConfig`."""
+def chassis_params(car, **values: Any) -> ChassisParams:
+    """Collect :class:`ChassisParams` from a :class:`~lsd_ocp.config.car.CarConfig`.
+
+    ``values`` replace fields by name (SI; numbers or CasADi symbols), e.g. ``m=m_sym`` for the
+    transient OCP's car parameters (:func:`lsd_ocp.models.transient.transient_params`).
+    """
     ch, ae = car.vehicle, car.aero
-    return ChassisParams(
+    p = ChassisParams(
         m=ch.mass, I_zz=ch.yaw_inertia, a=ch.a, b=ch.b, t_f=ch.track_front, t_r=ch.track_rear,
         R_f=ch.rolling_radius_front, R_r=ch.rolling_radius_rear, J_w=ch.wheel_inertia,
         C_d=ae.drag_coefficient, rho=ae.air_density, A_f=ae.frontal_area,
     )
+    return replace(p, **values) if values else p
 
 
 def wheel_velocities(U, V, r, p: ChassisParams) -> tuple[list, list]:

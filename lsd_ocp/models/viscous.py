@@ -54,7 +54,8 @@ def vc_viscosity_temperature(theta: Any, params: ViscousParams) -> Any:
     params : ViscousParams
         Fluid parameters.
     """
-    ln_nu0 = math.log(params.base_viscosity * _CST)
+    nu0 = params.base_viscosity * _CST
+    ln_nu0 = math.log(nu0) if isinstance(nu0, float | int) else ca.log(nu0)  # symbol: ca.log
     ratio = theta / params.reference_temperature
     return ca.exp(ln_nu0 * ratio ** (-params.temperature_viscosity_constant)) / _CST
 

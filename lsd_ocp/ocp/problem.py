@@ -58,6 +58,7 @@ from lsd_ocp.models.loads import load_params, normal_loads
 from lsd_ocp.models.parameters import ParameterLayout
 from lsd_ocp.models.transient import TransientModel, driven_axle_torque
 from lsd_ocp.models.vehicle import chassis_params, diff_yaw_moment
+from lsd_ocp.ocp.car_parameters import model_layout, model_symbols, reference_mass
 from lsd_ocp.ocp.collocation import Collocation, collocation
 from lsd_ocp.ocp.parameters import MODEL_PARAMETERS
 from lsd_ocp.smooth import smooth_max, smooth_min
@@ -195,7 +196,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     rwd = tm.layout == "rwd"
     iL, iR = (2, 3) if rwd else (0, 1)
     t_drv, R_drv = (cp.t_r, cp.R_r) if rwd else (cp.t_f, cp.R_f)
-    fz0 = lp.m * lp.g / 4.0
+    fz0 = reference_mass(tm) * lp.g / 4.0  # the scale mass when the mass is a parameter
 
     names: list[str] = ["U", "V", "r", "omega1", "omega2", "omega3", "omega4",
                         "Fz1", "Fz2", "Fz3", "Fz4", "n", "psi"]
@@ -205,7 +206,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     lb: list[float] = [settings.min_speed, *_PHYS_BOUNDS["V"][:1], _PHYS_BOUNDS["r"][0]]
     ub: list[float] = [v_max, _PHYS_BOUNDS["V"][1], _PHYS_BOUNDS["r"][1]]
     lb += [_PHYS_BOUNDS["omega"][0]] * 4 + [0.0] * 4 + [-50.0, _PHYS_BOUNDS["psi"][0]]
-    ub += [_PHYS_BOUNDS["omega"][1]] * 4 + [4 * lp.m * lp.g] * 4 + [50.0, _PHYS_BOUNDS["psi"][1]]
+    ub += [_PHYS_BOUNDS["omega"][1]] * 4 + [16.0 * fz0] * 4 + [50.0, _PHYS_BOUNDS["psi"][1]]
     if mode == "locked":  # one driven-axle speed
         k = 3 + iR
         names[3 + iL] = f"omega{iL + 1}{iR + 1}"
@@ -245,9 +246,11 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     z = ca.SX.sym("z", nz)
     w = ca.SX.sym("w", len(w_names))
     kap = ca.SX.sym("kappa_track")
-    params = ca.SX.sym("params", MODEL_PARAMETERS.size)
-    par = MODEL_PARAMETERS.split(params)
+    layout = model_layout(tm, diff)  # MODEL_PARAMETERS, then the named car parameters
+    params = ca.SX.sym("params", layout.size)
+    par = layout.split(params)
     friction, eps_dw = par["friction"], par["eps_dw"]
+    tp, tm_in, diff_in = model_symbols(layout, tm, diff, params)
 
     U, V, r = z[0], z[1], z[2]
     if mode == "locked":
@@ -270,9 +273,9 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         T_cap = z[n_phys + 2]
         T_bias = ca.SX(0.0) if stick else -T_cap * ca.tanh(dw / eps_dw)
     elif mode == "passive":
-        T_in = driven_axle_torque(gamma_t, tm.k_drive, tm.k_brake, tm.layout, tm.eps_gamma)
+        T_in = driven_axle_torque(gamma_t, tp.k_drive, tp.k_brake, tm.layout, tm.eps_gamma)
         xd = z[n_phys + 2:n_phys + 2 + n_d]
-        dres = diff.function(T_in=T_in, dw=dw, x=xd, u=ca.SX(0, 1))
+        dres = diff.function(T_in=T_in, dw=dw, x=xd, u=ca.SX(0, 1), **diff_in)
         T_cap = dres["T_cap"]
         # the model's bias = clutch part -T_cap tanh(dw / eps) + viscous part (VC / VCP)
         T_visc = dres["T_bias"] + T_cap * ca.tanh(dw / diff.eps_dw)
@@ -282,7 +285,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         T_bias = ca.SX(0.0)
     x14 = ca.vertcat(U, V, r, *om, *Fz, 0.0, n, psi)
     res = tm.function(x=x14, u=ca.vertcat(delta, gamma_t, T_bias), kappa_track=kap,
-                      friction=friction)
+                      friction=friction, **tm_in)
     xdot, Sf = res["xdot"], res["Sf"]
     om_dot = [xdot[3 + i] for i in range(4)]
     applied = stick and mode in ("optimal", "passive")
@@ -313,7 +316,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     dzdt = ca.vertcat(xdot[0], xdot[1], xdot[2], *om_states_dot, xdot[7], xdot[8], xdot[9],
                       xdot[10], xdot[12], xdot[13], w, *xd_dot)
     dzds = dzdt * Sf
-    path = ca.vertcat(res["power"] / lim.max_power, res["n_front"], res["n_rear"])
+    path = ca.vertcat(res["power"] / tp.max_power, res["n_front"], res["n_rear"])
     rhs = ca.Function("ocp_rhs", [z, w, kap, params], [dzds, Sf, path],
                       ["z", "w", "kappa_track", "params"], ["dzds", "Sf", "path"],
                       jit_options() if jit else {})
@@ -327,7 +330,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
     }
     outputs = ca.Function("ocp_outputs", [z, w, kap, params], [outs[k] for k in OUTPUT_NAMES],
                           ["z", "w", "kappa_track", "params"], list(OUTPUT_NAMES))
-    Fz_ss = normal_loads(res["ax"], res["ay"], U, lp)
+    Fz_ss = normal_loads(res["ax"], res["ay"], U, tp.loads)
     load_res = ca.vertcat(*[(Fz[i] - Fz_ss[i]) / fz0 for i in range(4)])
     load_residual = ca.Function("ocp_load_residual", [z, kap, params], [load_res],
                                 ["z", "kappa_track", "params"], ["res"])
@@ -339,7 +342,7 @@ def build_ocp_model(tm: TransientModel, mode: str, settings: Any, diff: Any = No
         z_lb=np.asarray(lb, dtype=float), z_ub=np.asarray(ub, dtype=float),
         w_names=tuple(w_names), w_units=tuple(w_units), w_scale=np.asarray(w_scale, dtype=float),
         rhs=rhs, outputs=outputs, load_residual=load_residual, transient=tm, diff=diff,
-        max_power=float(lim.max_power),
+        max_power=float(lim.max_power), parameters=layout,
     )
 
 

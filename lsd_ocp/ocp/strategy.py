@@ -87,20 +87,25 @@ def derivative_backend(settings: TransientSettings) -> str:
 
 
 def ocp_model(car: CarConfig, mode: str, settings: TransientSettings) -> OcpModel:
-    """The OCP model for ``car`` and ``mode`` (namespace ``ocp_model`` of the cache)."""
+    """The OCP model for ``car`` and ``mode`` (namespace ``ocp_model`` of the cache), keyed by
+    the car without its named parameters (:mod:`lsd_ocp.ocp.car_parameters`): a cached model
+    is rebound to ``car`` and re-solved with its values, not rebuilt."""
     from lsd_ocp.models.differential import build_differential
     from lsd_ocp.models.transient import build_transient_vehicle
     from lsd_ocp.models.tyre import build_tyre_function
+    from lsd_ocp.ocp.car_parameters import bind, model_fields, structure_key
     from lsd_ocp.ocp.problem import build_ocp_model
 
     backend = derivative_backend(settings)
-    key = (car.model_dump_json(), mode, settings.max_bias, settings.max_wheel_torque,
+    key = (structure_key(car, mode), mode, settings.max_bias, settings.max_wheel_torque,
            settings.min_speed, settings.clutch_law, backend == "jit")
     hit = CACHE.get("ocp_model", key)
     if hit is not None:
-        return hit
-    tm = build_transient_vehicle(car, build_tyre_function(car.tyre))
-    diff = build_differential(car.differential, dynamic=True) if mode == "passive" else None
+        return bind(hit, car)
+    v_fields, d_fields = model_fields(car, mode)
+    tm = build_transient_vehicle(car, build_tyre_function(car.tyre), parameters=v_fields)
+    diff = (build_differential(car.differential, dynamic=True, parameters=d_fields)
+            if mode == "passive" else None)
     try:
         model = build_ocp_model(tm, mode, settings, diff, jit=backend == "jit")
     except ValueError as exc:
