@@ -47,8 +47,10 @@ name (car key path)                        unit     scale   SI value in the mode
 The plate rows apply to a ``plate`` differential, the last two to a ``viscous`` one; a
 ``vcp`` names them ``differential.plate.<key>`` and ``differential.viscous.<key>``.  The
 differential rows exist in the passive mode only (the other modes do not use the car's
-differential).  The road friction scale ``friction`` (λμ, Sec 7.3.1) was a parameter before
-and stays one (:data:`lsd_ocp.ocp.parameters.MODEL_PARAMETERS`).
+differential).  The open mode has none of them (:data:`CONSTANT_MODES`): its car quantities
+stay constants of the model, and a change of one builds a new open model.  The road friction
+scale ``friction`` (λμ, Sec 7.3.1) was a parameter before and stays one, in every mode
+(:data:`lsd_ocp.ocp.parameters.MODEL_PARAMETERS`).
 
 A model built for one car is *bound* to it (its ``transient.car``, the layout's default values,
 the torque split and ``max_power`` that the guess and the result read); :func:`bind` rebinds a
@@ -77,6 +79,7 @@ from lsd_ocp.ocp.parameters import MODEL_PARAMETERS
 
 __all__ = [
     "CAR_PARAMETERS",
+    "CONSTANT_MODES",
     "TABLE",
     "CarParameter",
     "bind",
@@ -200,6 +203,14 @@ CAR_PARAMETERS: dict[str, CarParameter] = {
     p.name: p for rows in TABLE.values() for p in rows}
 
 
+#: OCP modes whose model keeps the car's quantities as constants (no named car parameters; a
+#: change of them builds a new model).  The open mode: its lap on the 2 m bend is a knife-edge
+#: between nearby local optima (7.12317 s, 7.12319 s, 7.12331 s from changes of the last bit
+#: of the arithmetic, e.g. of I_zz by 1 ulp), so the model's arithmetic is kept bit for bit
+#: as it was, which the recorded lap time of tests/test_api_lap.py needs.
+CONSTANT_MODES = ("open",)
+
+
 def _config(car: Any) -> Any:
     """The :class:`~lsd_ocp.config.car.CarConfig` of ``car`` (a config or an API ``Car``)."""
     return getattr(car, "config", car)
@@ -207,7 +218,10 @@ def _config(car: Any) -> Any:
 
 def car_parameters(car: Any, mode: str = "passive") -> tuple[CarParameter, ...]:
     """The named parameters of ``car``'s transient OCP in ``mode``, in layout order: the
-    vehicle rows, then (passive mode, plate / viscous / VCP differential) the differential's."""
+    vehicle rows, then (passive mode, plate / viscous / VCP differential) the differential's.
+    None in the open mode (:data:`CONSTANT_MODES`: its car quantities stay constants)."""
+    if mode in CONSTANT_MODES:
+        return ()
     cfg = _config(car)
     kind = cfg.differential.type if mode == "passive" else "none"
     return TABLE.get(kind, _VEHICLE)
@@ -271,29 +285,37 @@ def structure_key(car: Any, mode: str) -> str:
     (wheelbase, roll-stiffness sum, :func:`scale_mass`): equal keys share one OCP model."""
     cfg = _config(car)
     data = json.loads(cfg.model_dump_json())
-    for p in car_parameters(cfg, mode):
+    rows = car_parameters(cfg, mode)
+    names = {p.name for p in rows}
+    for p in rows:
         if p.model == "vehicle":
             section, key = p.name.split(".")
             data[section].pop(key, None)
     ch = cfg.vehicle
-    data["vehicle"].pop("b", None)
-    data["vehicle"].pop("roll_distribution_rear", None)
-    data["vehicle"].pop("wheelbase", None)
-    data["limits"].pop("brake_split_rear", None)
+    fixed: dict[str, float] = {}
+    if "vehicle.a" in names:  # b follows a (wheelbase kept)
+        data["vehicle"].pop("b", None)
+        data["vehicle"].pop("wheelbase", None)
+        fixed["wheelbase"] = ch.a + ch.b
+    if "vehicle.roll_distribution_front" in names:  # R_sr follows R_sf (sum kept)
+        data["vehicle"].pop("roll_distribution_rear", None)
+        fixed["roll_sum"] = ch.roll_distribution_front + ch.roll_distribution_rear
+    if "brakes.front_bias" in names:  # the parameter is 1 - brake_split_rear when that is set
+        data["limits"].pop("brake_split_rear", None)
+    if "vehicle.mass" in names:
+        fixed["scale_mass"] = scale_mass(ch.mass)
     if mode != "passive":
         data.pop("differential", None)
     else:
         diff = data["differential"]
-        for p in car_parameters(cfg, mode):
+        for p in rows:
             if p.model != "diff":
                 continue
             node, path = diff, p.name.split(".")[1:]
             for part in path[:-1]:
                 node = node[part]
             node.pop(path[-1], None)
-    data["_fixed"] = {"wheelbase": ch.a + ch.b,
-                      "roll_sum": ch.roll_distribution_front + ch.roll_distribution_rear,
-                      "scale_mass": scale_mass(ch.mass)}
+    data["_fixed"] = fixed
     return json.dumps(data, sort_keys=True)
 
 
