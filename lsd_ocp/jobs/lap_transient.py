@@ -117,7 +117,8 @@ def run_transient(
         n_constraints=lap.n_constraints, result=lap.result, lap=lap,
     )
     if sens_keys and lap.converged:  # written with the lap (group and PNG)
-        job.sensitivities = lap.sensitivities(list(sens_keys))
+        # without KEYs: every named parameter of this lap's problem (its mode and diff type)
+        job.sensitivities = lap.sensitivities(None if sensitivities is True else list(sens_keys))
     job.files.append(lap.to_hdf5(out))
     job.files.extend(lap.save_plots(out.with_suffix("")))
     if not lap.converged:

@@ -72,22 +72,11 @@ MESH_PARAMETERS = ("h", "nominal_time", "kappa", "kappa_start")
 
 
 def _units() -> dict[str, str]:
-    """Units of every named parameter: :data:`PARAMETER_UNITS` and, once the car's parameters
-    are named NLP parameters, those of :mod:`lsd_ocp.ocp.car_parameters`."""
-    units = dict(PARAMETER_UNITS)
-    try:
-        from lsd_ocp.ocp import car_parameters  # type: ignore[attr-defined]
-    except ImportError:
-        return units
-    table = getattr(car_parameters, "CAR_PARAMETERS", None)
-    for name, entry in (table.items() if isinstance(table, dict) else ()):
-        unit = getattr(entry, "unit", None) or getattr(entry, "units", None)
-        if unit is None and isinstance(entry, dict):
-            unit = entry.get("unit", entry.get("units"))
-        if unit is None and isinstance(entry, tuple | list) and entry:
-            unit = entry[0] if isinstance(entry[0], str) else None
-        units[str(name)] = str(unit) if unit is not None else "1"
-    return units
+    """Units of every named parameter: :data:`PARAMETER_UNITS` and the car's
+    (:data:`lsd_ocp.ocp.car_parameters.CAR_PARAMETERS`, the unit of each car key)."""
+    from lsd_ocp.ocp.car_parameters import CAR_PARAMETERS
+
+    return {**PARAMETER_UNITS, **{name: p.unit for name, p in CAR_PARAMETERS.items()}}
 
 
 def parameter_keys(problem: OcpProblem) -> tuple[str, ...]:
@@ -98,13 +87,17 @@ def parameter_keys(problem: OcpProblem) -> tuple[str, ...]:
 
 
 def known_keys() -> tuple[str, ...]:
-    """The named scalar model parameters of the transient OCP
-    (:data:`lsd_ocp.ocp.parameters.MODEL_PARAMETERS`): the keys a sensitivity can be asked
-    for before a problem is built (the CLI checks ``--sensitivities`` against them)."""
+    """The named scalar model parameters of the transient OCP: those of
+    :data:`lsd_ocp.ocp.parameters.MODEL_PARAMETERS` (``friction``, ``eps_dw``) and every car
+    parameter of :data:`lsd_ocp.ocp.car_parameters.CAR_PARAMETERS` (all differential types):
+    the keys a sensitivity can be asked for before a problem is built (the CLI checks
+    ``--sensitivities`` against them; a solved lap then has the subset of its mode and
+    differential, :func:`parameter_keys`)."""
+    from lsd_ocp.ocp.car_parameters import CAR_PARAMETERS
     from lsd_ocp.ocp.parameters import MODEL_PARAMETERS
 
     return tuple(n for n, size in MODEL_PARAMETERS.entries
-                 if size == 1 and n not in MESH_PARAMETERS)
+                 if size == 1 and n not in MESH_PARAMETERS) + tuple(CAR_PARAMETERS)
 
 
 def check_keys(keys: Iterable[str] | None, valid: Sequence[str]) -> tuple[str, ...]:
