@@ -120,14 +120,15 @@ def test_locked_reduction_keeps_wheels_together(car):
     """The locked model's bias, applied in the full model, gives omega3_dot = omega4_dot."""
     locked = _models(car, "locked", SETTINGS)
     z = _state(locked)
-    kap, p = 1 / 30.0, [1.0, 0.05]
+    kap, p = 1 / 30.0, locked.parameters.pack(friction=1.0, eps_dw=0.05)
     T_bias = float(locked.outputs(z, np.zeros(2), kap, p)[1])
     tm = locked.transient
     zz = {n: z[i] for i, n in enumerate(locked.z_names)}
     x14 = [zz["U"], zz["V"], zz["r"], zz["omega1"], zz["omega2"], zz["omega34"], zz["omega34"],
            zz["Fz1"], zz["Fz2"], zz["Fz3"], zz["Fz4"], 0.0, zz["n"], zz["psi"]]
     xdot = np.array(tm.function(x=x14, u=[zz["delta"], zz["gamma_t"], T_bias],
-                                kappa_track=kap, friction=1.0)["xdot"]).ravel()
+                                kappa_track=kap, friction=1.0,
+                                **tm.car_inputs())["xdot"]).ravel()
     assert abs(xdot[5] - xdot[6]) < 1e-9 * max(1.0, abs(xdot[5]))
     # and the axle speed rate is the mean of the two (Eq 4.25-4.26 summed)
     dz = np.array(locked.rhs(z, np.zeros(2), kap, p)[0]).ravel()
@@ -143,9 +144,11 @@ def test_optimal_sign_condition_tanh_law(car):
     rng = np.random.default_rng(3)
     for dw in rng.uniform(-2.0, 2.0, 20):
         z = _state(opt, dw=dw)
-        T = float(opt.outputs(z, np.zeros(3), 0.0, [1.0, 0.05])[1])
+        T = float(opt.outputs(z, np.zeros(3), 0.0,
+                              opt.parameters.pack(friction=1.0, eps_dw=0.05))[1])
         assert T * dw <= 0.0
-        T_sharp = float(opt.outputs(z, np.zeros(3), 0.0, [1.0, 1e-4])[1])
+        T_sharp = float(opt.outputs(z, np.zeros(3), 0.0,
+                                    opt.parameters.pack(friction=1.0, eps_dw=1e-4))[1])
         if abs(dw) > 0.01:
             assert T_sharp == pytest.approx(600.0 * np.sign(-dw), rel=1e-6)
 
@@ -160,7 +163,8 @@ def test_stick_slip_law_sticks_within_capacity_and_slips_at_it(car):
     opt = _models(car, "optimal", SETTINGS)
     locked = _models(car, "locked", SETTINGS)
     J_w = opt.transient.car.vehicle.wheel_inertia
-    kap, p = 1 / 30.0, [1.0, 0.05]
+    kap, p = 1 / 30.0, opt.parameters.pack(friction=1.0, eps_dw=0.05)
+    assert locked.parameters.names == opt.parameters.names  # the same car parameters
     zl = _state(locked)
     T_need = float(locked.outputs(zl, np.zeros(2), kap, p)[1])
     for T_mag in (abs(T_need) + 300.0, 4000.0):
@@ -216,7 +220,8 @@ def test_jit_and_virtual_backends_agree(car):
     mj = _models(car, "optimal", SETTINGS.model_copy(update={"derivatives": "jit"}))
     mv = _models(car, "optimal", SETTINGS.model_copy(update={"derivatives": "virtual"}))
     assert mj is not mv
-    z, w, kap, p = _state(mv, dw=0.3), np.array([0.1, 500.0, 20.0]), 1 / 30.0, [1.0, 0.05]
+    z, w, kap = _state(mv, dw=0.3), np.array([0.1, 500.0, 20.0]), 1 / 30.0
+    p = mv.parameters.pack(friction=1.0, eps_dw=0.05)
     for a, b in zip(mj.rhs(z, w, kap, p), mv.rhs(z, w, kap, p), strict=True):
         assert np.allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
     Jj = np.array(mj.rhs.jacobian()(z, w, kap, p, *mj.rhs(z, w, kap, p))[0])

@@ -293,6 +293,20 @@ class TransientModel:
         """Number of controls (3)."""
         return len(self.u_names)
 
+    def car_inputs(self) -> dict[str, ca.DM]:
+        """The keyword input ``car`` of :attr:`function` with the values of :attr:`car` (SI, in
+        the order of :attr:`parameter_names`), e.g. ``function(x=x, u=u, kappa_track=k,
+        friction=1.0, **tm.car_inputs())``; empty when the Function has no ``car`` input."""
+        if not self.parameter_names:
+            return {}
+        ch, lim = self.car.vehicle, self.car.limits
+        bsr = lim.brake_split_rear
+        values = {"m": ch.mass, "I_zz": ch.yaw_inertia, "a": ch.a, "h_g": ch.cg_height,
+                  "R_sf": ch.roll_distribution_front, "k_drive": lim.drive_split_rear,
+                  "B_f": self.car.brakes.front_bias if bsr is None else 1.0 - bsr,
+                  "P_max": lim.max_power}
+        return {"car": ca.DM([float(values[n]) for n in self.parameter_names])}
+
 
 def build_transient_vehicle(car, tyre: ca.Function, *,
                             symbolic: Literal["SX", "MX"] = "SX",
