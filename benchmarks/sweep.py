@@ -54,9 +54,12 @@ def transient_ramp_sweep(diff: Path, ramps: tuple[float, ...] = RAMPS) -> None:
         walls.append(wall)
         built = CACHE.stats()["ocp_model"].misses - built0
         what = "build + compile + solve" if k == 0 else "re-solve"
+        # the lap's build / solve times and iterations include its locked warm start's, also
+        # when that solution is reused from the process: the passive stage's own are printed
+        attrs = lap.result.attrs
         print(f"  {ramp:5.1f} deg: {lap.lap_time:.6f} s lap ({lap.ipopt_status}), "
-              f"{wall:6.2f} s wall ({what}; build {lap.build_time:.2f} s, IPOPT "
-              f"{lap.solve_time:.2f} s, {lap.iterations} iterations), "
+              f"{wall:6.2f} s wall ({what}; passive stage {attrs['stage_iterations']} "
+              f"iterations, solver build {attrs['solver_build_time']:.2f} s), "
               f"{built} model(s) built")
     rest = walls[1:]
     print(f"  first point {walls[0]:.2f} s; after it {sum(rest) / max(len(rest), 1):.2f} s "
