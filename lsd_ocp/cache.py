@@ -15,7 +15,8 @@ namespace              budget      holds
 ``tir``                32 files    parsed ``.tir`` files and their warnings, by path and text
 ``gg_solver``          8 solvers   GG-V solvers (vehicle model + IPOPT NLP) per car
 ``ggv_map``            8 maps      GG-V maps used as QSS lap / transient guess inputs
-``ocp_model``          8 models    Chapter 7 OCP models per (car, mode, settings)
+``ocp_model``          8 models    Chapter 7 OCP models per (car, mode, settings); the car
+                                   without its named NLP parameters (issue 17)
 ``ocp_nlp``            50 000 var  transcribed NLP graphs per mesh structure (by variables)
 ``ocp_solver``         50 000 var  IPOPT solvers per mesh structure (cold / warm starts)
 ``locked_solution``    1 solution  the last converged locked lap (the optimal warm start)
@@ -35,7 +36,10 @@ structures are dropped, all their entries together, once the structures held wou
 than 50 000 decision variables.
 
 A second run of the same car therefore reuses its solver, and each sweep worker process
-builds its solver once.  :func:`clear` (also ``lsd_ocp.clear_cache()``) forgets everything,
+builds its solver once.  The ``ocp_model`` key leaves out the car's named NLP parameters
+(mass, CG height, yaw inertia, weight and roll distribution, brake and drive split, power,
+and in the passive mode the differential's: :mod:`lsd_ocp.ocp.car_parameters`), so a car
+that differs only in them re-solves the same model, graph and solver with its values.  :func:`clear` (also ``lsd_ocp.clear_cache()``) forgets everything,
 or one namespace; :meth:`Cache.stats` reports entries, sizes, budgets, hits and misses.
 """
 
