@@ -39,8 +39,9 @@ A second run of the same car therefore reuses its solver, and each sweep worker 
 builds its solver once.  The ``ocp_model`` key leaves out the car's named NLP parameters
 (mass, CG height, yaw inertia, weight and roll distribution, brake and drive split, power,
 and in the passive mode the differential's: :mod:`lsd_ocp.ocp.car_parameters`), so a car
-that differs only in them re-solves the same model, graph and solver with its values.  :func:`clear` (also ``lsd_ocp.clear_cache()``) forgets everything,
-or one namespace; :meth:`Cache.stats` reports entries, sizes, budgets, hits and misses.
+that differs only in them re-solves the same model, graph and solver with its values.
+:func:`clear` (also ``lsd_ocp.clear_cache()``) forgets everything, or one namespace;
+:meth:`Cache.stats` reports entries, sizes, budgets, hits and misses.
 """
 
 from __future__ import annotations
