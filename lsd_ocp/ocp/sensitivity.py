@@ -270,10 +270,13 @@ class Sensitivities:
 
     def table(self) -> str:
         """The printed table: key, parameter value, dT/dp, unit, dT per 1 %."""
-        rows = [f"{'parameter':<22} {'value':>12} {'dT/dp':>13} {'unit':<12} {'dT per +1 %':>12}"]
+        k = max([22, *(len(e.key) for e in self.entries)])  # car keys run to 35 characters
+        u = max([12, *(len(e.value_unit) for e in self.entries)])
+        rows = [f"{'parameter':<{k}} {'value':>12} {'dT/dp':>13} {'unit':<{u}} "
+                f"{'dT per +1 %':>12}"]
         for e in self.entries:
-            rows.append(f"{e.key:<22} {e.parameter:>12.6g} {e.value:>13.5e} {e.value_unit:<12} "
-                        f"{e.per_percent * 1e3:>9.3f} ms")
+            rows.append(f"{e.key:<{k}} {e.parameter:>12.6g} {e.value:>13.5e} "
+                        f"{e.value_unit:<{u}} {e.per_percent * 1e3:>9.3f} ms")
         return "\n".join(rows)
 
 
