@@ -161,15 +161,16 @@ def test_a_track_files_empty_sector_list_is_one_line(tmp_path):
     assert tree_hashes(tmp_path) == before
 
 
-def test_a_track_files_sectors_outside_the_lap_are_refused_by_compare(tmp_path):
+def test_a_track_files_sectors_outside_the_lap_are_refused_when_it_loads(tmp_path):
     from lsd_ocp.errors import ConfigError
 
-    lap = qss_lap(_bend_with_sectors(tmp_path, [100.0, 5000.0]))
+    path = _bend_with_sectors(tmp_path, [100.0, 5000.0])
     with pytest.raises(ConfigError, match="sectors: expected sector boundaries inside the lap"):
-        compare([lap])
-    f = lap.to_hdf5(tmp_path / "bad_sectors.h5")
-    one_error(_cli(["compare", f, "-o", tmp_path / "c"], tmp_path), "sectors", "5000")
-    assert not list(tmp_path.glob("c_*.png"))
+        qss_lap(path)
+    before = tree_hashes(tmp_path)
+    line = one_error(_cli(["lap", path, "-o", tmp_path / "x.h5"], tmp_path), "sectors", "5000")
+    assert one_error(_cli(["check", path], tmp_path), "sectors", "5000") == line
+    assert tree_hashes(tmp_path) == before
 
 
 def test_runs_on_different_tracks_are_refused(bend_qss, brands, tmp_path):

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from lsd_ocp.cache import CACHE
+from lsd_ocp.config.lap import check_sectors
 from lsd_ocp.config.loader import Source, dump_resolved, load_data, validate
 from lsd_ocp.errors import InputError
 from lsd_ocp.track import Track, TrackError, _where
@@ -75,8 +76,9 @@ def located(
 def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Track:
     """The track of a validated track file ``cfg`` (read from ``path``), as ``lap`` drives it.
 
-    Also checks the lap settings that need the file: an empty ``qss.speeds`` is an error (it
-    would silently become the default speeds).
+    Also checks the lap settings that need the file or the track: an empty ``qss.speeds`` is
+    an error (it would silently become the default speeds), and ``sectors`` must lie inside the
+    lap (:func:`lsd_ocp.config.lap.check_sectors`).
 
     Raises
     ------
@@ -90,7 +92,9 @@ def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Tr
             "expected a list of increasing speeds in m/s for the GG-V map, got an empty list "
             "(leave the key out for the default speeds)", src,
         )
-    return build_source_track(path, cfg.source, cfg.name, src=src)
+    track = build_source_track(path, cfg.source, cfg.name, src=src)
+    check_sectors(getattr(cfg, "sectors", None), track.length, path)
+    return track
 
 
 def build_source_track(
