@@ -237,6 +237,16 @@ def test_the_traces_are_the_result_arrays(page, runs):
     assert _close(_decode(tl["y"]), tr["T_lock"])
 
 
+def test_a_qss_lap_is_drawn_on_the_line_it_drove():
+    # Brands Hatch: closed, so the QSS lap runs on the minimum-curvature line by default
+    lap = qss_lap(ROOT / "tracks" / "brands_hatch.yaml")
+    assert lap.line == "min_curvature" and np.max(np.abs(lap.n)) > 1.0
+    figs = figures(report_html([lap]))
+    (line,) = [t for f in figs.values() for t in f[0] if t.get("mode") == "lines+markers"]
+    assert _close(_decode(line["x"]), lap.x) and _close(_decode(line["y"]), lap.y)
+    assert _close(_decode(line["marker"]["color"]), lap.U)
+
+
 def test_the_config_of_every_run_is_on_the_page(page, runs):
     _, _, text = page
     pres = _parse(text).pres

@@ -129,12 +129,16 @@ def lap_channels(lap: QSSLap | Lap) -> dict[str, np.ndarray]:
     """The report's channels of a lap on its own points, SI except ``steer`` [deg]: ``s``,
     ``t``, ``speed``, ``a_x``, ``a_y`` for every lap (a QSS lap's tangential and lateral
     accelerations, Sec 5.3), and ``steer``, ``T_lock`` ((T3 - T4)/2, Eq 7.3), ``N_diff``,
-    ``dw`` (omega_L - omega_R of the driven axle), ``lock_state``, ``x``, ``y`` for a
-    transient lap (Ch. 7)."""
+    ``dw`` (omega_L - omega_R of the driven axle), ``lock_state`` for a transient lap (Ch. 7);
+    ``x``, ``y`` of the line driven (a transient lap's racing line, a QSS lap's ``qss.line``)
+    where the result holds them."""
     if isinstance(lap, QSSLap):
-        return {"s": np.asarray(lap.s, float), "t": np.asarray(lap.t, float),
-                "speed": np.asarray(lap.U, float), "a_x": np.asarray(lap.ax, float),
-                "a_y": np.asarray(lap.ay, float)}
+        out = {"s": np.asarray(lap.s, float), "t": np.asarray(lap.t, float),
+               "speed": np.asarray(lap.U, float), "a_x": np.asarray(lap.ax, float),
+               "a_y": np.asarray(lap.ay, float)}
+        if getattr(lap, "x", None) is not None and getattr(lap, "y", None) is not None:
+            out["x"], out["y"] = np.asarray(lap.x, float), np.asarray(lap.y, float)
+        return out
     out = {"s": lap["s"], "t": lap["t"], "speed": lap["speed"], "a_x": lap["ax"],
            "a_y": lap["ay"], "steer": np.degrees(lap["delta"]), "T_lock": lap["T_lock"],
            "N_diff": lap["N_diff"], "dw": lap["dw"], "lock_state": lap["lock_state"],
@@ -151,7 +155,8 @@ def _geometry(lap: QSSLap | Lap) -> Any | None:
 
 
 def _line_xy(lap: QSSLap | Lap, ch: dict[str, np.ndarray], geometry: Any) -> tuple | None:
-    """The driven line: a transient lap's racing line, a QSS lap's centreline points."""
+    """The driven line: the lap's own ``x``, ``y`` (racing line, or a QSS lap's line), else
+    (an older QSS file) its centreline points."""
     if "x" in ch:
         return ch["x"], ch["y"]
     if geometry is None:
@@ -477,8 +482,8 @@ def report_html(results: Sequence[ReportRun | Result | str | Path], *,
     section("Runs", table + "</table>")
     maps = map_figures(runs)
     if maps:
-        section("Track map", "<p class='note'>Hover a point for its channels; the QSS laps run "
-                "on the centreline.</p>" + "".join(put(f) for f in maps))
+        section("Track map", "<p class='note'>Hover a point for its channels; each lap is drawn "
+                "on the line it drove.</p>" + "".join(put(f) for f in maps))
     traces = traces_figure(runs)
     if traces is not None:
         section("Channels against distance", "<p class='note'>The panels share the distance "
