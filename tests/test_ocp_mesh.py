@@ -23,7 +23,14 @@ from conftest import ROOT
 
 import lsd_ocp
 from lsd_ocp.cli import main
-from lsd_ocp.ocp.mesh import MARK_FRACTION, MAX_SPLIT, MERGE_FRACTION, ORDER, refine_edges
+from lsd_ocp.ocp.mesh import (
+    MARK_FRACTION,
+    MAX_SPLIT,
+    MERGE_FRACTION,
+    MIN_STEP,
+    ORDER,
+    refine_edges,
+)
 
 BEND = ROOT / "tracks" / "bend_90.yaml"
 
@@ -55,6 +62,16 @@ def test_refine_marks_the_smallest_set_holding_the_mark_fraction():
                              1, MAX_SPLIT).astype(int)
     np.testing.assert_array_equal(parts, expect)
     assert np.all(np.isin(edges, new))  # nothing merged: no indicator is far below the mean
+
+
+def test_refine_never_makes_a_part_shorter_than_the_floor():
+    edges = np.array([0.0, 10.0, 10.15, 10.35, 20.0])  # 10, 0.15, 0.2 and 9.65 m
+    eta = np.array([1.0, 1e6, 1e6, 1.0])  # the two short ones hold almost everything
+    new = refine_edges(edges, eta, max_step=10.0)
+    h = np.diff(new)
+    assert h.min() >= MIN_STEP - 1e-12
+    assert np.sum((new > 10.0 + 1e-9) & (new < 10.15 - 1e-9)) == 0  # 0.15 m: no split
+    assert np.sum((new > 10.15 + 1e-9) & (new < 10.35 - 1e-9)) == 1  # 0.2 m: in two
 
 
 def test_refine_merges_pairs_far_below_the_mean_within_the_coarsest_step():

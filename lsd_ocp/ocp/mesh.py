@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MARK_FRACTION", "MAX_SPLIT", "MERGE_FRACTION", "ORDER", "MeshError",
+__all__ = ["MARK_FRACTION", "MAX_SPLIT", "MERGE_FRACTION", "MIN_STEP", "ORDER", "MeshError",
            "interval_errors", "refine_edges"]
 
 #: Assumed order of the interval indicator in the step, ``eta_k ~ h_k^ORDER`` (a smooth
@@ -58,6 +58,10 @@ ORDER = 3.0
 
 #: At most this many parts per interval and stage.
 MAX_SPLIT = 4
+
+#: No refinement makes an interval shorter than this [m] (the lane change's stick-slip points
+#: drew the splits down to 0.01 m without it).
+MIN_STEP = 0.1
 
 #: The marked intervals hold this fraction of the indicators' sum.
 MARK_FRACTION = 0.8
@@ -172,7 +176,8 @@ def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) 
 
 
 def refine_edges(edges: np.ndarray, eta: np.ndarray, *, max_step: float,
-                 kappa: Any = None, max_turn: float | None = None) -> np.ndarray:
+                 kappa: Any = None, max_turn: float | None = None,
+                 min_step: float = MIN_STEP) -> np.ndarray:
     """The next mesh: the intervals with the largest indicators split, pairs with the smallest
     merged (module docstring).
 
@@ -187,6 +192,8 @@ def refine_edges(edges: np.ndarray, eta: np.ndarray, *, max_step: float,
     kappa : callable, optional
         Curvature ``kappa(s)`` [1/m]; with ``max_turn`` [rad], an interval that turns the
         heading by more (``max |kappa| h``) is split as well.
+    min_step : float
+        No part shorter than this [m] (:data:`MIN_STEP`).
 
     Returns
     -------
@@ -213,7 +220,8 @@ def refine_edges(edges: np.ndarray, eta: np.ndarray, *, max_step: float,
         probe = edges[:-1, None] + h[:, None] * np.linspace(0.0, 1.0, 5)[None, :]
         turn = np.max(np.abs(kappa(probe.ravel())).reshape(probe.shape), axis=1) * h
         parts = np.maximum(parts, np.ceil(turn / max_turn - 1e-12))
-    parts = np.clip(parts, 1, MAX_SPLIT).astype(int)
+    parts = np.clip(parts, 1, MAX_SPLIT)
+    parts = np.maximum(np.minimum(parts, np.floor(h / min_step + 1e-9)), 1).astype(int)
     small = MERGE_FRACTION * (total / max(N, 1))
     out = [edges[0]]
     k = 0
