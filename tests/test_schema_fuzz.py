@@ -205,6 +205,12 @@ def roots(tmp: Path) -> dict[str, dict[str, Any]]:
         **{k: lap[k] for k in ("method", "friction", "qss", "transient")},
         "sectors": [40.0, 80.0],  # seed: the shipped bend has none
     }
+    # seed: road friction as a list of sectors, with the scale --friction sets on it
+    out["lap.friction_sectors"] = {
+        **{k: v for k, v in out["lap"].items() if k != "friction"},
+        "friction": [{"from_m": 20.0, "to_m": 60.0, "scale": 0.8}],
+        "friction_scale": 0.9,
+    }
     for name in ("skid_pan", "qss_replay"):
         m = _dump(TRACKS / "manoeuvres" / f"{name}.yaml", Manoeuvre)
         m["vehicle"] = {"tyre": slick, "differential": open_diff}
@@ -310,6 +316,7 @@ ACCEPTED: dict[Target, tuple[float, ...]] = {
     ("IpoptSettings", "print_level"): (0,),
     ("TransientSettings", "initial_offset"): (0, -1),
     ("TransientSettings", "regularisation"): (0,),
+    ("FrictionSector", "from_m"): (0,),  # a sector from the start line
 }
 
 

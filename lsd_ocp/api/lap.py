@@ -124,7 +124,8 @@ def _configure(track: Track, *, car: Car | None = None, diff_file: str | Path | 
         changed = True
     if friction is not None:
         isnum = isinstance(friction, int | float | np.number) and not isinstance(friction, bool)
-        data["friction"] = float(friction) if isnum else friction
+        key = "friction_scale" if isinstance(data.get("friction"), list) else "friction"
+        data[key] = float(friction) if isnum else friction  # multiplies friction sectors
         changed = True
     if method is not None and data.get("method") != method:
         data["method"] = method
@@ -544,7 +545,7 @@ def qss_lap(
     geometry = track.geometry
     speeds = cfg.qss.speeds if cfg.qss.speeds is not None else map_speeds(vehicle)
     t0 = time.perf_counter()
-    ggv = ggv_map(vehicle, friction=cfg.friction, speeds=speeds, points=cfg.qss.points,
+    ggv = ggv_map(vehicle, friction=cfg.friction_base, speeds=speeds, points=cfg.qss.points,
                   progress=progress)
     map_wall = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -555,8 +556,11 @@ def qss_lap(
         raise SolverError(f"{track.path}: qss.line: {exc} (qss.line: centreline drives the "
                           "centreline)") from None
     try:
+        # friction sectors scale the map (made at their base) by λμ(s) / base, s on the
+        # centreline
+        local = cfg.friction_at(path.s) / cfg.friction_base if cfg.friction_sectors else None
         lap = lap_on_track(ggv, path.s_line, path.kappa, closed=geometry.closed,
-                           start_speed=cfg.qss.start_speed)
+                           start_speed=cfg.qss.start_speed, friction=local)
     except ValueError as exc:
         raise InputError(f"{track.path}: {exc}") from None
     lap_wall = time.perf_counter() - t1
@@ -566,7 +570,7 @@ def qss_lap(
         name=cfg.name, s=on["s"], t=lap.t, U=lap.U, ax=lap.ax, ay=lap.ay, kappa=lap.kappa,
         U_limit=lap.U_limit, lap_time=lap.lap_time, closed=lap.closed,
         ggv=GGResult(car=_car_of(track, car), envelopes=ggv),
-        friction=cfg.friction, points_outside_map=lap.outside_map, map_wall_time=map_wall,
+        friction=cfg.friction_base, points_outside_map=lap.outside_map, map_wall_time=map_wall,
         lap_wall_time=lap_wall,
         warnings=[outside_map_warning(lap.U, ggv.speeds)] if lap.outside_map else [],
         config_yaml=text, config_file=str(track.path), differential=vehicle.differential.type,
@@ -960,6 +964,9 @@ def min_time_lap(
     if diff_cfg is not None:
         car = _car_of(track, car).with_diff(diff_cfg)
     cfg, text = _configure(track, car=car, diff_file=diff_file, friction=friction)
+    if cfg.friction_sectors:
+        raise InputError(f"{track.path}: friction: the transient lap takes one number for the "
+                         "road friction scale, not sectors (the QSS lap takes sectors)")
     track = _with_config(track, cfg, text)
     st = lap_settings(cfg, track.path, diff=word, settings=settings)
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
@@ -968,7 +975,8 @@ def min_time_lap(
     try:
         # solve_lap's strategy, keeping the final KKT point for Lap.sensitivities()
         (result, _problem, _build), kkt = solve_lap_kkt(cfg.vehicle, geometry, st, mode=mode,
-                                                        friction=cfg.friction, progress=progress)
+                                                        friction=cfg.friction_base,
+                                                        progress=progress)
     except InputError as exc:  # a setting of the transient section
         raise InputError(f"{track.path}: {exc}") from None
     lap = Lap(name=cfg.name, result=result, mode=mode, settings=st, config_yaml=text,

@@ -58,8 +58,9 @@ class Track:
 
     @property
     def friction(self) -> float:
-        """The road friction scale of the file (thesis Sec 7.3.1) [1]."""
-        return float(self.config.friction)
+        """The road friction scale of the file (thesis Sec 7.3.1) [1]; with friction sectors,
+        their base (``friction_scale``; λμ(s) is ``config.friction_at(s)``)."""
+        return self.config.friction_base
 
     @property
     def length(self) -> float:

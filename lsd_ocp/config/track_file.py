@@ -44,8 +44,9 @@ def load_lap_config(
             if isinstance(vehicle, dict):
                 data["vehicle"] = {**vehicle, "differential": ddata}
                 src.files[("vehicle", "differential")] = Path(diff).resolve()
-        if friction is not None:
-            data["friction"] = friction
+        if friction is not None:  # a number replaces a number; multiplies friction sectors
+            key = "friction_scale" if isinstance(data.get("friction"), list) else "friction"
+            data[key] = friction
         if method is not None:
             data["method"] = method
         if line is not None:

@@ -6,6 +6,11 @@ a forward pass that accelerates as hard as the envelope allows at the local late
 acceleration, and a backward pass that brakes as hard as it allows.  On a closed circuit the
 passes start at the slowest apex so that the profile is periodic; on an open track the start
 speed is given (or left at the limit) and the finish is free.
+
+A road friction profile λ(s) relative to the map's friction scales the map about its origin at
+each point: the limits there are ``λ ax(U, ay / λ)`` and ``λ ay_peak(U)`` (so a wet sector
+lowers the cornering, braking and traction limits only there; where the power limit or the
+drag bounds the dry map this is the tyre-limited approximation).
 """
 
 from __future__ import annotations
@@ -66,25 +71,32 @@ def cornering_limit(ggv: GGVMap, kappa: np.ndarray, n_grid: int = 400) -> np.nda
 
 
 def _passes(
-    ggv: GGVMap, ds: np.ndarray, kappa: np.ndarray, vlim: np.ndarray, v_start: float | None
+    ggv: GGVMap, ds: np.ndarray, kappa: np.ndarray, vlim: np.ndarray, v_start: float | None,
+    lam: np.ndarray,
 ) -> np.ndarray:
     n = len(kappa)
-    limits = ggv.table().limits
-    kappa = kappa.tolist()
+    table = ggv.table().limits
+    lam = lam.tolist()
+    kappa = (np.asarray(kappa) / np.asarray(lam)).tolist()  # the map's ay / λ: kappa / λ
+
+    def limits(v: float, ay_map: float, k: int) -> tuple[float, float]:
+        hi, lo = table(v, ay_map)
+        return lam[k] * hi, lam[k] * lo
+
     ds = ds.tolist()
     vlim = vlim.tolist()
     fwd = list(vlim)
     if v_start is not None:
         fwd[0] = min(v_start, vlim[0])
     for k in range(n - 1):
-        hi, _ = limits(fwd[k], fwd[k] ** 2 * kappa[k])
+        hi, _ = limits(fwd[k], fwd[k] ** 2 * kappa[k], k)
         fwd[k + 1] = min(vlim[k + 1], math.sqrt(max(fwd[k] ** 2 + 2.0 * hi * ds[k], 0.0)))
     bwd = list(vlim)
     for k in range(n - 1, 0, -1):
         # Implicit in the unknown start speed, so that the segment's deceleration is one the
         # envelope allows at the point where the segment starts (as in the forward pass).
         def step(v: float, k: int = k) -> float:
-            _, lo = limits(v, v**2 * kappa[k - 1])
+            _, lo = limits(v, v**2 * kappa[k - 1], k - 1)
             return min(vlim[k - 1], math.sqrt(max(bwd[k] ** 2 - 2.0 * lo * ds[k - 1], 0.0)))
 
         v0, v1 = bwd[k], step(bwd[k])
@@ -100,7 +112,8 @@ def _passes(
 
 
 def qss_lap(
-    ggv: GGVMap, s: np.ndarray, kappa: np.ndarray, *, closed: bool, v_start: float | None = None
+    ggv: GGVMap, s: np.ndarray, kappa: np.ndarray, *, closed: bool, v_start: float | None = None,
+    friction: np.ndarray | None = None,
 ) -> QSSLap:
     """Speed profile and lap time along ``s`` with curvature ``kappa``.
 
@@ -110,13 +123,18 @@ def qss_lap(
     s, kappa : distance (m, increasing) and curvature (1/m) of the line, sampled.
     closed : a closed circuit (periodic profile) or an open point-to-point track.
     v_start : open tracks only: the speed at ``s[0]`` (m/s); ``None`` starts at the limit.
+    friction : road friction scale at each point relative to the map's (positive, [-]);
+        ``None``: 1 everywhere (the map as it is).
     """
     s = np.asarray(s, dtype=float)
     kappa = np.asarray(kappa, dtype=float)
     if s.ndim != 1 or len(s) < 3 or len(kappa) != len(s) or np.any(np.diff(s) <= 0):
         raise ValueError("s must be increasing with at least 3 points, kappa of the same length")
+    lam = np.ones_like(s) if friction is None else np.asarray(friction, dtype=float)
+    if lam.shape != s.shape or not np.all(np.isfinite(lam) & (lam > 0)):
+        raise ValueError("friction must be positive and finite, one value per point of s")
     ds = np.diff(s)
-    vlim = cornering_limit(ggv, kappa)
+    vlim = cornering_limit(ggv, kappa / lam)  # U^2 |kappa| <= λ ay_peak(U)
     if closed:
         # start at the slowest apex: its speed is known, so one forward/backward sweep over the
         # rotated lap (plus the closing segment) is periodic.
@@ -124,13 +142,14 @@ def qss_lap(
         order = np.r_[np.arange(k0, len(s)), np.arange(0, k0 + 1)]
         ds_closed = np.r_[ds, ds.mean()]  # closing segment from the last point to the first
         ds_rot = ds_closed[order[:-1]]
-        v_rot = _passes(ggv, ds_rot, kappa[order], vlim[order], v_start=float(vlim[k0]))
+        v_rot = _passes(ggv, ds_rot, kappa[order], vlim[order], v_start=float(vlim[k0]),
+                        lam=lam[order])
         U = np.empty_like(s)
         U[order[:-1]] = v_rot[:-1]
         seg = ds_closed
         U_next = np.r_[U[1:], U[0]]
     else:
-        U = _passes(ggv, ds, kappa, vlim, v_start)
+        U = _passes(ggv, ds, kappa, vlim, v_start, lam)
         seg = ds
         U_next = U[1:]
     U_here = U if closed else U[:-1]

@@ -118,16 +118,21 @@ def lap_on_track(
     *,
     closed: bool,
     start_speed: float | None = None,
+    friction: np.ndarray | None = None,
 ) -> QSSLap:
     """The QSS lap over the map ``ggv`` (a :class:`GGResult` or its :class:`GGVMap`) along a
     line sampled as a :class:`~lsd_ocp.track.Track` is: distance ``s`` [m] and curvature
     ``kappa`` [1/m]; on a ``closed`` circuit the last sample repeats the first and is dropped.
     ``start_speed`` [m/s]: open tracks only, the speed at ``s[0]`` (None: at the limit).
+    ``friction`` [-]: the road friction scale relative to the map's at each sample (None: 1).
 
     Raises ValueError for a line the lap cannot drive (see :func:`lsd_ocp.qss.lap.qss_lap`).
     """
     gmap = ggv.ggv_map() if isinstance(ggv, GGResult) else ggv
     s, kappa = np.asarray(s, dtype=float), np.asarray(kappa, dtype=float)
+    if friction is not None:
+        friction = np.asarray(friction, dtype=float)
     if closed:
         s, kappa = s[:-1], kappa[:-1]
-    return qss_lap(gmap, s, kappa, closed=closed, v_start=start_speed)
+        friction = None if friction is None else friction[:-1]
+    return qss_lap(gmap, s, kappa, closed=closed, v_start=start_speed, friction=friction)
