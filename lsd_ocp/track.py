@@ -37,7 +37,7 @@ import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -190,6 +190,10 @@ class Track:
         width functions are periodic with period ``length``.
     length : float
         Centreline length, m (``s[-1]``).
+    friction : callable, optional
+        The road friction scale along the centreline relative to the lap's (friction
+        sectors, ``LapConfig.friction_at`` divided by its base): ``s`` [m] -> [-]; None: 1
+        everywhere.  :meth:`friction_at` evaluates it.
     """
 
     name: str
@@ -202,6 +206,7 @@ class Track:
     width_right: np.ndarray
     closed: bool
     length: float
+    friction: Any = field(default=None, repr=False, compare=False)
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -279,6 +284,14 @@ class Track:
         sw, _ = self._wrap(s)
         return np.interp(sw, self.s, self.kappa)
 
+    def friction_at(self, s: np.ndarray | float) -> np.ndarray:
+        """Road friction scale at ``s`` (m) relative to the lap's [-] (see ``friction``);
+        periodic for a closed track, held beyond the ends of an open one."""
+        sw, _ = self._wrap(s)
+        if self.friction is None:
+            return np.ones_like(sw)
+        return np.asarray(self.friction(sw), dtype=float).reshape(sw.shape)
+
     def width_left_at(self, s: np.ndarray | float) -> np.ndarray:
         """Left width at ``s`` (m), m (linear interpolation, periodic when closed)."""
         sw, _ = self._wrap(s)
@@ -353,6 +366,7 @@ class Track:
             width_right=np.interp(s_new, self.s, self.width_right),
             closed=self.closed,
             length=self.length,
+            friction=self.friction,
         )
 
     # -- CasADi interpolants ------------------------------------------------------------------

@@ -124,3 +124,57 @@ def test_bad_sector_lists_give_one_line(tmp_path, friction, key, needle):
     assert one_error(_invoke("lap", path, "-o", out / "lap.h5")) == line
     assert tree_hashes(tmp_path) == before
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------------------------
+# The transient OCP: λμ is a per-point NLP parameter (friction times friction_profile)
+# --------------------------------------------------------------------------------------------
+COARSE = {"step": 4.0, "mesh_sequence": []}
+#: A wet stretch on the bend's entry straight (0-100 m), where the car brakes for the corner.
+WET_ENTRY = [{"from_m": 40.0, "to_m": 95.0, "scale": 0.7}]
+_SPACES = ("ocp_model", "ocp_nlp", "ocp_solver")
+
+
+def _misses() -> dict[str, int]:
+    from lsd_ocp.cache import CACHE
+
+    stats = CACHE.stats()
+    return {ns: stats[ns].misses for ns in _SPACES}
+
+
+@pytest.fixture(scope="module")
+def bend_laps(tmp_path_factory):
+    from lsd_ocp.cache import CACHE
+
+    d = tmp_path_factory.mktemp("bend")
+    plain = _track(d / "plain", "bend_90", friction=0.9)
+    ones = _track(d / "ones", "bend_90", friction=[{"from_m": 40.0, "to_m": 95.0, "scale": 1.0}])
+    wet = _track(d / "wet", "bend_90", friction=WET_ENTRY)
+    out = {}
+    CACHE.clear("locked_solution")  # each lap solved here, none reused from another
+    out["plain"] = lsd_ocp.min_time_lap(plain, diff="locked", settings=COARSE)
+    CACHE.clear("locked_solution")
+    out["ones"] = lsd_ocp.min_time_lap(ones, diff="locked", settings=COARSE, friction=0.9)
+    CACHE.clear("locked_solution")
+    out["dry"] = lsd_ocp.min_time_lap(ones, diff="locked", settings=COARSE)
+    CACHE.clear("locked_solution")
+    mark = _misses()
+    out["wet"] = lsd_ocp.min_time_lap(wet, diff="locked", settings=COARSE)
+    out["wet_misses"] = {k: v - mark[k] for k, v in _misses().items()}
+    return out
+
+
+def test_uniform_sectors_equal_the_scalar_friction(bend_laps):
+    a, b = bend_laps["plain"], bend_laps["ones"]
+    assert a.converged and b.converged
+    assert b.lap_time == pytest.approx(a.lap_time, rel=1e-9)
+    assert bend_laps["dry"].lap_time < a.lap_time  # 0.9 everywhere is slower than dry
+
+
+def test_wet_entry_is_slower_and_re_solves_without_a_build(bend_laps):
+    dry, wet = bend_laps["dry"], bend_laps["wet"]
+    assert dry.converged and wet.converged
+    assert wet.lap_time > dry.lap_time + 1e-2  # braking on 70 % grip into the corner
+    # the same built model, NLP graph and solver: only the parameter vector changed
+    assert bend_laps["wet_misses"] == {ns: 0 for ns in _SPACES}
+    assert wet.result.attrs["solver_build_time"] == 0.0

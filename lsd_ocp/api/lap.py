@@ -18,6 +18,7 @@ its PNGs (``<stem>_speed.png``, ``<stem>_map.png`` for a QSS lap; ``<stem>_map.p
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -157,6 +158,16 @@ def _with_config(track: Track, cfg: LapConfig, text: str) -> Track:
     if cfg is track.config:
         return track
     return Track(cfg, track.geometry, text, track.path)
+
+
+def _with_friction(geometry: Any, cfg: LapConfig) -> Any:
+    """The geometry carrying the friction sectors of ``cfg`` (λμ(s) relative to the scalar
+    ``cfg.friction_base`` the transient problem takes; it becomes the NLP parameter
+    ``friction_profile``, so another profile re-solves the same built problem)."""
+    if not cfg.friction_sectors:
+        return geometry
+    base = cfg.friction_base
+    return dataclasses.replace(geometry, friction=lambda s: cfg.friction_at(s) / base)
 
 
 def _car_of(track: Track, car: Car | None) -> Car:
@@ -964,13 +975,10 @@ def min_time_lap(
     if diff_cfg is not None:
         car = _car_of(track, car).with_diff(diff_cfg)
     cfg, text = _configure(track, car=car, diff_file=diff_file, friction=friction)
-    if cfg.friction_sectors:
-        raise InputError(f"{track.path}: friction: the transient lap takes one number for the "
-                         "road friction scale, not sectors (the QSS lap takes sectors)")
     track = _with_config(track, cfg, text)
     st = lap_settings(cfg, track.path, diff=word, settings=settings)
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-    geometry = track.geometry
+    geometry = _with_friction(track.geometry, cfg)
     check_mesh_step(track.path, geometry, st, settings is None)
     try:
         # solve_lap's strategy, keeping the final KKT point for Lap.sensitivities()

@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from lsd_ocp.ocp.problem import point_parameters
+
 __all__ = ["MARK_FRACTION", "MAX_SPLIT", "MERGE_FRACTION", "ORDER", "MeshError",
            "interval_errors", "refine_edges"]
 
@@ -140,8 +142,11 @@ def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) 
     dZt = np.einsum("knr,mr->knm", Zs, dV) / h[None, :, None]  # d/ds
     s_t = (edges[:-1, None] + h[:, None] * sig[None, :]).ravel()  # (N M,) interval-major
     Wt = np.repeat(W, M, axis=1)
+    lay = model.parameters
     out = model.rhs.map(N * M)((Zt * zs[:, :, None]).reshape(nz, N * M), Wt,
-                               track.kappa_at(s_t)[None, :], problem.model_parameters)
+                               track.kappa_at(s_t)[None, :],
+                               point_parameters(lay, problem.model_parameters,
+                                                track.friction_at(s_t)))
     f, Sf, path = (np.array(o, dtype=float) for o in out)
     res = (dZt.reshape(nz, N * M) - f / zs).reshape(nz, N, M)
     int_res = h[None, :] * (res @ om)  # (nz, N): int r ds per interval
@@ -164,7 +169,9 @@ def interval_errors(problem: Any, v: np.ndarray, lam_g: np.ndarray, track: Any) 
     # time of each interval by the test rule and by the collocation quadrature
     Sf_c = np.array(model.rhs.map(N * d)(
         Zc, np.repeat(W, d, axis=1), track.kappa_at(problem.s_colloc.ravel())[None, :],
-        problem.model_parameters)[1], dtype=float).reshape(N, d)
+        point_parameters(lay, problem.model_parameters,
+                         track.friction_at(problem.s_colloc.ravel())))[1],
+        dtype=float).reshape(N, d)
     quad = h * (Sf.reshape(N, M) @ om) - h * (Sf_c @ col.B)
     e = dyn + quad
     return MeshError(edges=edges, eta=np.abs(e) + pth, total=float(abs(e.sum()) + pth.sum()),

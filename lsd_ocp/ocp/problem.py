@@ -504,6 +504,18 @@ class OcpProblem:
         return self.p0[self.parameters.prefix(self.model.parameters)]
 
 
+def point_parameters(layout: ParameterLayout, params: np.ndarray,
+                     friction: np.ndarray) -> np.ndarray:
+    """The model Functions' ``params`` at points (n_params, K) for a mapped call: ``params``
+    (the model's slice of the NLP's, laid out by ``layout``) at every point, its
+    ``friction`` multiplied by the road's relative friction ``friction`` (K,) there
+    (:meth:`lsd_ocp.track.Track.friction_at`)."""
+    lam = np.asarray(friction, dtype=float).ravel()
+    out = np.repeat(np.asarray(params, dtype=float).reshape(-1, 1), lam.size, axis=1)
+    out[layout.slice("friction"), :] *= lam[None, :]
+    return out
+
+
 def nlp_parameters(model: OcpModel, n_points: int, n_intervals: int | None = None
                    ) -> ParameterLayout:
     """The NLP's parameter layout: the model's parameters, the mesh step ``h``, the
@@ -511,10 +523,14 @@ def nlp_parameters(model: OcpModel, n_points: int, n_intervals: int | None = Non
     and ``h_ratio``, the ``n_intervals`` interval lengths divided by ``h`` (``h_k = h
     h_ratio_k``: exactly 1 on a uniform mesh, so a uniform mesh evaluates as with a scalar
     step; the mesh edges are parameters, so one built solver serves every mesh of ``N``
-    intervals).  ``n_intervals`` defaults to ``n_points`` (degree 1)."""
+    intervals); then ``friction_profile``, the road friction at the collocation points
+    relative to the scalar ``friction``, and ``friction_start`` at s = 0 (the point model's
+    λμ is ``friction`` times the profile: friction sectors re-solve without a rebuild).
+    ``n_intervals`` defaults to ``n_points`` (degree 1)."""
     n_int = n_points if n_intervals is None else int(n_intervals)
     return model.parameters.extended(("h", 1), ("nominal_time", 1), ("kappa", n_points),
-                                     ("kappa_start", 1), ("h_ratio", n_int))
+                                     ("kappa_start", 1), ("h_ratio", n_int),
+                                     ("friction_profile", n_points), ("friction_start", 1))
 
 
 def collocation_matrices(col: Collocation, N: int) -> dict[str, ca.DM]:
@@ -579,6 +595,18 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     h, T_nom = par["h"], par["nominal_time"]
     kap_c = ca.reshape(par["kappa"], 1, N * d)
     kap_0 = par["kappa_start"]
+    # the point model's λμ: the scalar friction times the road's profile at each point; the
+    # other model parameters are the same at every point
+    i_fr = model.parameters.slice("friction").start
+    n_mp = model.parameters.size
+
+    def at_points(prof: ca.MX, n: int) -> ca.MX:
+        rows = [model_par[i] * prof if i == i_fr else ca.repmat(model_par[i], 1, n)
+                for i in range(n_mp)]
+        return ca.vertcat(*rows)
+
+    par_c = at_points(ca.reshape(par["friction_profile"], 1, N * d), N * d)
+    par_0 = at_points(par["friction_start"], 1)
 
     mats = collocation_matrices(col, N)
     # per-interval steps h h_ratio_k, repeated at each collocation point (a ratio of exactly
@@ -588,7 +616,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     ws = ca.DM(model.w_scale)
     F = model.rhs.map(N * d, "thread", threads) if threads > 1 else model.rhs.map(N * d)
     W_pts = ca.mtimes(Wv, mats["E"])
-    f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, model_par)
+    f, Sf, path = F(Zc * zs, W_pts * ws, kap_c, par_c)
     Z0 = Zn[:, :N]
     dz = ca.mtimes(Z0, mats["A"]) + ca.mtimes(Zc, mats["B"])
     g_def = ca.vec(dz / ca.repmat(h * ratio_pts, nz, 1) - f / zs)
@@ -598,7 +626,7 @@ def _symbolic_nlp(model: OcpModel, col: Collocation, N: int, closed: bool,
     if closed:
         g_bnd = Zn[:, N] - Zn[:, 0]
     else:
-        g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, model_par)
+        g_bnd = model.load_residual(Zn[:, 0] * zs, kap_0, par_0)
     J = h * ca.dot(ca.DM(mats["w_q"]).T * ratio_pts, Sf) / T_nom
     if regularisation > 0:
         J = J + regularisation * ca.sumsqr(Wv) / (nw * N)
@@ -684,7 +712,9 @@ def build_problem(model: OcpModel, track: Any, settings: Any, guess: dict, *,
     kap_c = track.kappa_at(s_c).T.ravel(order="F")  # (d, N) column-major = interval-major
     T_nom = settings.nominal_time or float(guess.get("time", N * h / 30.0))
     p0 = layout.pack(friction=friction, eps_dw=settings.eps_dw, h=h, nominal_time=T_nom,
-                     kappa=kap_c, kappa_start=float(track.kappa_at(0.0)), h_ratio=h_ratio)
+                     kappa=kap_c, kappa_start=float(track.kappa_at(0.0)), h_ratio=h_ratio,
+                     friction_profile=track.friction_at(s_c).T.ravel(order="F"),
+                     friction_start=float(track.friction_at(0.0)))
     prob = OcpProblem(
         model=model, colloc=col, N=N, h=h, s_nodes=s_nodes, s_colloc=s_c, closed=closed,
         nlp=nlp, key=key, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.zeros(lbx.size), p0=p0,

@@ -15,6 +15,7 @@ import numpy as np
 from lsd_ocp import results
 from lsd_ocp.models.differential import LOCK_THRESHOLD
 from lsd_ocp.ocp.problem import OUTPUT_NAMES as OUTPUT_UNITS
+from lsd_ocp.ocp.problem import point_parameters
 
 __all__ = ["GROUP", "TransientResult", "from_group", "make_result", "wear_energy"]
 
@@ -114,12 +115,17 @@ def make_result(problem: Any, v: np.ndarray, outcome_like: dict, track: Any) -> 
     params = problem.model_parameters
     W_nodes = np.concatenate([W, W[:, -1:]], axis=1)  # the rate held over each interval
     kap_n = track.kappa_at(s)
-    outs = model.outputs.map(N + 1)(Zn, W_nodes, kap_n[None, :], params)
+    outs = model.outputs.map(N + 1)(Zn, W_nodes, kap_n[None, :],
+                                    point_parameters(model.parameters, params,
+                                                     track.friction_at(s)))
     O = {k: np.array(outs[i], dtype=float) for i, k in enumerate(model.outputs.name_out())}
     # time: collocation quadrature of Sf per interval
     Sf_c = np.array(model.rhs.map(N * problem.colloc.degree)(
         Zc, np.repeat(W, problem.colloc.degree, axis=1),
-        track.kappa_at(problem.s_colloc.ravel())[None, :], params)[1], dtype=float).ravel()
+        track.kappa_at(problem.s_colloc.ravel())[None, :],
+        point_parameters(model.parameters, params,
+                         track.friction_at(problem.s_colloc.ravel())))[1],
+        dtype=float).ravel()
     steps = np.asarray(getattr(problem, "steps", np.full(N, problem.h)), dtype=float)
     dt = steps * (Sf_c.reshape(N, -1) @ problem.colloc.B)
     t = np.r_[0.0, np.cumsum(dt)]

@@ -68,7 +68,8 @@ __all__ = [
 PARAMETER_UNITS: dict[str, str] = {"friction": "1", "eps_dw": "rad/s"}
 
 #: NLP parameters that describe the mesh, not the car or the road: no sensitivity of them.
-MESH_PARAMETERS = ("h", "nominal_time", "kappa", "kappa_start", "h_ratio")
+MESH_PARAMETERS = ("h", "nominal_time", "kappa", "kappa_start", "h_ratio", "friction_profile",
+                   "friction_start")
 
 
 def _units() -> dict[str, str]:
@@ -402,12 +403,16 @@ def lap_sensitivities(kkt: KktPoint, keys: Iterable[str] | None = None, *,
 def lap_time_of(problem: OcpProblem, v: np.ndarray, p: np.ndarray | None = None) -> float:
     """The lap time [s] of the scaled decision vector ``v``: the collocation quadrature of
     ``S_f`` (Eq 7.22), as :func:`lsd_ocp.ocp.result.make_result` computes it."""
+    from lsd_ocp.ocp.problem import point_parameters
+
     p = problem.p0 if p is None else p
     _, Zc, W = (np.array(a, dtype=float) for a in problem.unpack(v))
     d = problem.colloc.degree
     layout = problem.parameters
     kap = np.asarray(p[layout.slice("kappa")], dtype=float)[None, :]
-    params = np.asarray(p[layout.prefix(problem.model.parameters)], dtype=float)
+    mp = problem.model.parameters
+    params = point_parameters(mp, np.asarray(p[layout.prefix(mp)], dtype=float),
+                              np.asarray(p[layout.slice("friction_profile")], dtype=float))
     Sf = np.array(problem.model.rhs.map(Zc.shape[1])(Zc, np.repeat(W, d, axis=1), kap,
                                                       params)[1], dtype=float).ravel()
     steps = np.asarray(getattr(problem, "steps", None) if getattr(problem, "steps", None)

@@ -325,7 +325,8 @@ def _solution_key(car: Any, track: Any, settings: Any, mode: str, friction: floa
     car_json = json.dumps(car.model_dump(mode="json", exclude={"differential"}), sort_keys=True)
     st_json = settings.model_copy(update={"diff": "locked"}).model_dump_json()
     return (car_json, track.name, float(track.length), bool(track.closed),
-            float(track.kappa.sum()), st_json, mode, float(friction))
+            float(track.kappa.sum()), track.friction_at(track.s).tobytes(), st_json, mode,
+            float(friction))
 
 
 def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
@@ -338,7 +339,7 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
         qss_profile,
         simple_profile,
     )
-    from lsd_ocp.ocp.problem import build_problem, mesh
+    from lsd_ocp.ocp.problem import build_problem, mesh, point_parameters
     from lsd_ocp.ocp.result import make_result
     from lsd_ocp.ocp.solve import build_solver, solve
     from lsd_ocp.ocp.warm import transfer_multipliers
@@ -391,7 +392,9 @@ def _solve(car: Any, track: Any, settings: Any, mode: str, friction: float,
             d = lprob.colloc.degree
             Tc = np.array(lprob.model.outputs.map(Zc.shape[1])(
                 Zc, np.repeat(W, d, axis=1), track.kappa_at(lprob.s_colloc.ravel())[None, :],
-                lprob.model_parameters)[1], dtype=float).ravel()
+                point_parameters(lprob.model.parameters, lprob.model_parameters,
+                                 track.friction_at(lprob.s_colloc.ravel())))[1],
+                dtype=float).ravel()
             guess = {**guess_from_solution(model, lprob.model, Zn, Zc, W, lres["T_bias"], Tc,
                                            settings.eps_dw, settings.clutch_law == "stick_slip"),
                      "time": lres.lap_time}
