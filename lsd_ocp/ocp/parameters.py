@@ -9,16 +9,20 @@ position, so new parameters can be appended to a layout without changing its cal
 The model's layout (:data:`MODEL_PARAMETERS`) is the prefix of the NLP's
 (:meth:`~lsd_ocp.models.parameters.ParameterLayout.extended`); the NLP appends the mesh data:
 
-==================  ======  ===========================================================
-name                size    meaning
-==================  ======  ===========================================================
-``friction``        1       road friction scale λμ (Sec 7.3.1), -
-``eps_dw``          1       width of the regularised Coulomb clutch law, rad/s
-``h``               1       mesh step, m
-``nominal_time``    1       time the objective is divided by, s
-``kappa``           N d     track curvature at the collocation points, 1/m
-``kappa_start``     1       track curvature at s = 0 (the open start's load residual), 1/m
-==================  ======  ===========================================================
+======================  ======  ====================================================================
+name                    size    meaning
+======================  ======  ====================================================================
+``friction``            1       road friction scale λμ (Sec 7.3.1), -
+``eps_dw``              1       width of the regularised Coulomb clutch law, rad/s
+``h``                   1       mesh step, m
+``nominal_time``        1       time the objective is divided by, s
+``kappa``               N d     track curvature at the collocation points, 1/m
+``kappa_start``         1       track curvature at s = 0 (the open start's load residual), 1/m
+``h_ratio``             N       interval lengths divided by ``h``, -
+``friction_profile``    N d     road friction at the collocation points relative to ``friction``
+                                (friction sectors; the point model's λμ is ``friction`` times it), -
+``friction_start``      1       the same at s = 0 (the open start's load residual), -
+======================  ======  ====================================================================
 """
 
 from __future__ import annotations
