@@ -114,6 +114,9 @@ def test_friction_option_multiplies_the_sector_profile(tmp_path):
         ([{"from_m": 20.0, "to_m": 60.0, "scale": 0.8, "wet": True}], "friction[0]", "wet"),
         ([{"from_m": 20.0, "to_m": 60.0, "scale": 0.8},
           {"from_m": 40.0, "to_m": 80.0, "scale": 0.9}], "friction", "overlapping"),
+        # the bend is 247 m long: a sector from 900 m would change nothing (needs the geometry)
+        ([{"from_m": 20.0, "to_m": 60.0, "scale": 0.8},
+          {"from_m": 900.0, "to_m": 1000.0, "scale": 0.8}], "friction[1].from_m", "247.1"),
     ],
 )
 def test_bad_sector_lists_give_one_line(tmp_path, friction, key, needle):

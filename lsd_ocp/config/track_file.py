@@ -60,7 +60,7 @@ _DATA_KEY = {"csv": "file", "logged": "file", "segments": "segments"}
 
 
 def located(
-    path: str | Path, key: tuple[str, ...], message: str, src: Source | None = None
+    path: str | Path, key: tuple[str | int, ...], message: str, src: Source | None = None
 ) -> InputError:
     """An error ``file:line: key.path: message`` for a key of the track file ``path``."""
     try:
@@ -70,14 +70,16 @@ def located(
     except Exception:  # the file loaded a moment ago; fall back to naming it
         f, line = Path(path), None
     where = f"{_where(Path(f))}{f':{line}' if line else ''}"
-    return InputError(f"{where}: {'.'.join(key)}: {message}")
+    name = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in key).lstrip(".")
+    return InputError(f"{where}: {name}: {message}")
 
 
 def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Track:
     """The track of a validated track file ``cfg`` (read from ``path``), as ``lap`` drives it.
 
     Also checks the lap settings that need the file: an empty ``qss.speeds`` is an error (it
-    would silently become the default speeds).
+    would silently become the default speeds), and so is a friction sector that starts beyond
+    the end of the track (it would silently change nothing).
 
     Raises
     ------
@@ -91,7 +93,16 @@ def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Tr
             "expected a list of increasing speeds in m/s for the GG-V map, got an empty list "
             "(leave the key out for the default speeds)", src,
         )
-    return build_source_track(path, cfg.source, cfg.name, src=src)
+    track = build_source_track(path, cfg.source, cfg.name, src=src)
+    if isinstance(cfg.friction, list):
+        for i, sec in enumerate(cfg.friction):
+            if sec.from_m >= track.length:
+                raise located(
+                    path, ("friction", i, "from_m"),
+                    f"expected a sector that starts on the track, before its end at "
+                    f"{track.length:.6g} m (the centreline length), got {sec.from_m:g} m", src,
+                )
+    return track
 
 
 def build_source_track(
