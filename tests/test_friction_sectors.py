@@ -181,3 +181,14 @@ def test_wet_entry_is_slower_and_re_solves_without_a_build(bend_laps):
     # the same built model, NLP graph and solver: only the parameter vector changed
     assert bend_laps["wet_misses"] == {ns: 0 for ns in _SPACES}
     assert wet.result.attrs["solver_build_time"] == 0.0
+
+
+def test_point_parameters_scale_only_the_friction_row():
+    from lsd_ocp.models.parameters import ParameterLayout
+    from lsd_ocp.ocp.problem import point_parameters
+
+    layout = ParameterLayout((("friction", 1), ("eps_dw", 1), ("mass", 1)))
+    out = point_parameters(layout, np.array([0.9, 0.05, 1200.0]), np.array([1.0, 0.5, 2.0]))
+    assert out.shape == (3, 3)
+    assert out[0].tolist() == [0.9, 0.45, 1.8]
+    assert out[1].tolist() == [0.05] * 3 and out[2].tolist() == [1200.0] * 3
