@@ -18,6 +18,7 @@ its PNGs (``<stem>_speed.png``, ``<stem>_map.png`` for a QSS lap; ``<stem>_map.p
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -124,7 +125,8 @@ def _configure(track: Track, *, car: Car | None = None, diff_file: str | Path | 
         changed = True
     if friction is not None:
         isnum = isinstance(friction, int | float | np.number) and not isinstance(friction, bool)
-        data["friction"] = float(friction) if isnum else friction
+        key = "friction_scale" if isinstance(data.get("friction"), list) else "friction"
+        data[key] = float(friction) if isnum else friction  # multiplies friction sectors
         changed = True
     if method is not None and data.get("method") != method:
         data["method"] = method
@@ -156,6 +158,16 @@ def _with_config(track: Track, cfg: LapConfig, text: str) -> Track:
     if cfg is track.config:
         return track
     return Track(cfg, track.geometry, text, track.path)
+
+
+def _with_friction(geometry: Any, cfg: LapConfig) -> Any:
+    """The geometry carrying the friction sectors of ``cfg`` (λμ(s) relative to the scalar
+    ``cfg.friction_base`` the transient problem takes; it becomes the NLP parameter
+    ``friction_profile``, so another profile re-solves the same built problem)."""
+    if not cfg.friction_sectors:
+        return geometry
+    base = cfg.friction_base
+    return dataclasses.replace(geometry, friction=lambda s: cfg.friction_at(s) / base)
 
 
 def _car_of(track: Track, car: Car | None) -> Car:
@@ -544,7 +556,7 @@ def qss_lap(
     geometry = track.geometry
     speeds = cfg.qss.speeds if cfg.qss.speeds is not None else map_speeds(vehicle)
     t0 = time.perf_counter()
-    ggv = ggv_map(vehicle, friction=cfg.friction, speeds=speeds, points=cfg.qss.points,
+    ggv = ggv_map(vehicle, friction=cfg.friction_base, speeds=speeds, points=cfg.qss.points,
                   progress=progress)
     map_wall = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -555,8 +567,11 @@ def qss_lap(
         raise SolverError(f"{track.path}: qss.line: {exc} (qss.line: centreline drives the "
                           "centreline)") from None
     try:
+        # friction sectors scale the map (made at their base) by λμ(s) / base, s on the
+        # centreline
+        local = cfg.friction_at(path.s) / cfg.friction_base if cfg.friction_sectors else None
         lap = lap_on_track(ggv, path.s_line, path.kappa, closed=geometry.closed,
-                           start_speed=cfg.qss.start_speed)
+                           start_speed=cfg.qss.start_speed, friction=local)
     except ValueError as exc:
         raise InputError(f"{track.path}: {exc}") from None
     lap_wall = time.perf_counter() - t1
@@ -566,7 +581,7 @@ def qss_lap(
         name=cfg.name, s=on["s"], t=lap.t, U=lap.U, ax=lap.ax, ay=lap.ay, kappa=lap.kappa,
         U_limit=lap.U_limit, lap_time=lap.lap_time, closed=lap.closed,
         ggv=GGResult(car=_car_of(track, car), envelopes=ggv),
-        friction=cfg.friction, points_outside_map=lap.outside_map, map_wall_time=map_wall,
+        friction=cfg.friction_base, points_outside_map=lap.outside_map, map_wall_time=map_wall,
         lap_wall_time=lap_wall,
         warnings=[outside_map_warning(lap.U, ggv.speeds)] if lap.outside_map else [],
         config_yaml=text, config_file=str(track.path), differential=vehicle.differential.type,
@@ -963,12 +978,13 @@ def min_time_lap(
     track = _with_config(track, cfg, text)
     st = lap_settings(cfg, track.path, diff=word, settings=settings)
     mode = resolve_mode(st.diff, cfg.vehicle.differential.type)
-    geometry = track.geometry
+    geometry = _with_friction(track.geometry, cfg)
     check_mesh_step(track.path, geometry, st, settings is None)
     try:
         # solve_lap's strategy, keeping the final KKT point for Lap.sensitivities()
         (result, _problem, _build), kkt = solve_lap_kkt(cfg.vehicle, geometry, st, mode=mode,
-                                                        friction=cfg.friction, progress=progress)
+                                                        friction=cfg.friction_base,
+                                                        progress=progress)
     except InputError as exc:  # a setting of the transient section
         raise InputError(f"{track.path}: {exc}") from None
     lap = Lap(name=cfg.name, result=result, mode=mode, settings=st, config_yaml=text,

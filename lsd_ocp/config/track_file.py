@@ -45,8 +45,9 @@ def load_lap_config(
             if isinstance(vehicle, dict):
                 data["vehicle"] = {**vehicle, "differential": ddata}
                 src.files[("vehicle", "differential")] = Path(diff).resolve()
-        if friction is not None:
-            data["friction"] = friction
+        if friction is not None:  # a number replaces a number; multiplies friction sectors
+            key = "friction_scale" if isinstance(data.get("friction"), list) else "friction"
+            data[key] = friction
         if method is not None:
             data["method"] = method
         if line is not None:
@@ -60,7 +61,7 @@ _DATA_KEY = {"csv": "file", "logged": "file", "segments": "segments"}
 
 
 def located(
-    path: str | Path, key: tuple[str, ...], message: str, src: Source | None = None
+    path: str | Path, key: tuple[str | int, ...], message: str, src: Source | None = None
 ) -> InputError:
     """An error ``file:line: key.path: message`` for a key of the track file ``path``."""
     try:
@@ -70,15 +71,17 @@ def located(
     except Exception:  # the file loaded a moment ago; fall back to naming it
         f, line = Path(path), None
     where = f"{_where(Path(f))}{f':{line}' if line else ''}"
-    return InputError(f"{where}: {'.'.join(key)}: {message}")
+    name = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in key).lstrip(".")
+    return InputError(f"{where}: {name}: {message}")
 
 
 def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Track:
     """The track of a validated track file ``cfg`` (read from ``path``), as ``lap`` drives it.
 
     Also checks the lap settings that need the file or the track: an empty ``qss.speeds`` is
-    an error (it would silently become the default speeds), and ``sectors`` must lie inside the
-    lap (:func:`lsd_ocp.config.lap.check_sectors`).
+    an error (it would silently become the default speeds), ``sectors`` must lie inside the
+    lap (:func:`lsd_ocp.config.lap.check_sectors`), and so must the start of every friction
+    sector (one beyond the end would silently change nothing).
 
     Raises
     ------
@@ -94,6 +97,14 @@ def build_lap_track(path: str | Path, cfg: Any, src: Source | None = None) -> Tr
         )
     track = build_source_track(path, cfg.source, cfg.name, src=src)
     check_sectors(getattr(cfg, "sectors", None), track.length, path)
+    if isinstance(cfg.friction, list):
+        for i, sec in enumerate(cfg.friction):
+            if sec.from_m >= track.length:
+                raise located(
+                    path, ("friction", i, "from_m"),
+                    f"expected a sector that starts on the track, before its end at "
+                    f"{track.length:.6g} m (the centreline length), got {sec.from_m:g} m", src,
+                )
     return track
 
 
