@@ -192,3 +192,16 @@ def test_point_parameters_scale_only_the_friction_row():
     assert out.shape == (3, 3)
     assert out[0].tolist() == [0.9, 0.45, 1.8]
     assert out[1].tolist() == [0.05] * 3 and out[2].tolist() == [1200.0] * 3
+
+
+def test_the_error_controlled_mesh_sees_the_wet_sector(tmp_path):
+    # the mesh's error estimate evaluates the model between the collocation points with the
+    # friction profile there: the adaptive lap agrees with a fine uniform one within its
+    # tolerance, and its estimate bounds the true error (issue 18's check, now with a sector)
+    wet = _track(tmp_path / "wet", "bend_90", friction=WET_ENTRY)
+    adaptive = lsd_ocp.min_time_lap(wet, diff="locked", settings={"accuracy": 1e-4})
+    fine = lsd_ocp.min_time_lap(wet, diff="locked", settings={"step": 1.0})
+    assert adaptive.converged and fine.converged and adaptive.accuracy_met is True
+    true = abs(adaptive.lap_time - fine.lap_time)
+    assert true <= 1e-4 * fine.lap_time
+    assert true <= 3.0 * adaptive.estimated_error
