@@ -27,6 +27,7 @@ import socket
 import subprocess
 import sys
 import time
+import typing
 from pathlib import Path
 
 import click
@@ -94,8 +95,11 @@ def test_option_ranges_agree_with_the_schema():
     from lsd_ocp.config._base import bounds_of
     from lsd_ocp.config.lap import LapConfig
 
-    b = bounds_of(LapConfig.model_fields["friction"].metadata)
-    assert (b.lo, b.hi) == cli.FRICTION_RANGE
+    # --friction replaces a number ``friction`` or, on a sector list, sets ``friction_scale``
+    number = typing.get_args(LapConfig.model_fields["friction"].annotation)[0]  # the number form
+    for meta in (number.__metadata__, LapConfig.model_fields["friction_scale"].metadata):
+        b = bounds_of(meta)
+        assert (b.lo, b.hi) == cli.FRICTION_RANGE
     assert (MIN_GRID_STEP, MAX_GRID_STEP) == cli.GRID_RANGE
 
 
