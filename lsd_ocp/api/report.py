@@ -125,8 +125,10 @@ def report_runs(items: Sequence[Result | str | Path]) -> list[ReportRun]:
     return runs
 
 
-def lap_channels(lap: QSSLap | Lap) -> dict[str, np.ndarray]:
-    """The report's channels of a lap on its own points, SI except ``steer`` [deg]: ``s``,
+def _report_channels(lap: QSSLap | Lap) -> dict[str, np.ndarray]:
+    """The report's channels of a lap on its own points (the names of its axes and hovers;
+    :func:`lsd_ocp.api.export.lap_channels` is the export's, with units and a closed lap's
+    closing point), SI except ``steer`` [deg]: ``s``,
     ``t``, ``speed``, ``a_x``, ``a_y`` for every lap (a QSS lap's tangential and lateral
     accelerations, Sec 5.3), and ``steer``, ``T_lock`` ((T3 - T4)/2, Eq 7.3), ``N_diff``,
     ``dw`` (omega_L - omega_R of the driven axle), ``lock_state`` for a transient lap (Ch. 7);
@@ -208,7 +210,7 @@ def map_figures(runs: list[ReportRun]) -> list[Any]:
                 fig.add_trace(go.Scatter(x=x, y=y, mode="lines", name=f"{side} edge",
                                          line={"color": "#444", "width": 1},
                                          hoverinfo="skip", showlegend=False))
-        chans = [(r, lap_channels(r.result)) for r in group]
+        chans = [(r, _report_channels(r.result)) for r in group]
         speeds = np.concatenate([c["speed"] for _, c in chans])
         lo, hi = float(np.nanmin(speeds)), float(np.nanmax(speeds))
         for i, (r, ch) in enumerate(chans):
@@ -240,7 +242,7 @@ def traces_figure(runs: list[ReportRun]) -> Any | None:
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    chans = [(r, lap_channels(r.result)) for r in runs if r.is_lap]
+    chans = [(r, _report_channels(r.result)) for r in runs if r.is_lap]
     if not chans:
         return None
     rows = [(k, t) for k, t in _TRACES if any(k in c for _, c in chans)]
@@ -349,7 +351,7 @@ def diff_figures(runs: list[ReportRun]) -> list[Any]:
     from plotly.subplots import make_subplots
 
     figs = []
-    laps = [(r, lap_channels(r.result)) for r in runs if isinstance(r.result, Lap)]
+    laps = [(r, _report_channels(r.result)) for r in runs if isinstance(r.result, Lap)]
     if laps:
         fig = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.05)
         for r, ch in laps:
